@@ -1,0 +1,71 @@
+# Two commands set everything up: `make up` runs the system, `make test` runs the tests.
+# Both create .venv when it is missing or older than pyproject.toml.
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+RUN    := .run
+SYSTEM ?= deploy/system.toml
+ARGS   ?=
+DETACH ?=
+
+.PHONY: install up down status test lint bench clean release-examples
+
+install: $(STAMP)
+
+# Open3D's wheel links libusb-1.0 but does not ship it.
+$(VENV)/.system-deps:
+	@if ! ldconfig -p 2>/dev/null | grep -q 'libusb-1.0.so.0'; then \
+	  echo "installing libusb-1.0-0 (needed by Open3D)"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq libusb-1.0-0 >/dev/null; \
+	fi
+	@mkdir -p $(VENV) && touch $@
+
+$(STAMP): pyproject.toml $(VENV)/.system-deps
+	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[dev]'
+	@touch $@
+
+up: $(STAMP)
+ifeq ($(DETACH),)
+	$(PY) -m services.supervisor --system $(SYSTEM) $(ARGS)
+else
+	@mkdir -p $(RUN)
+	@nohup $(PY) -m services.supervisor --system $(SYSTEM) --pid-file $(RUN)/supervisor.pid $(ARGS) \
+	  > $(RUN)/supervisor.log 2>&1 &
+	@$(VENV)/bin/hri status --wait 30 >/dev/null \
+	  && echo "system up (log: $(RUN)/supervisor.log; stop with 'make down')" \
+	  || { echo "supervisor did not come up; see $(RUN)/supervisor.log"; exit 1; }
+endif
+
+down:
+	@if [ -f $(RUN)/supervisor.pid ]; then \
+	  pid=$$(cat $(RUN)/supervisor.pid); kill -TERM $$pid 2>/dev/null || true; \
+	  while kill -0 $$pid 2>/dev/null; do sleep 0.1; done; echo "system down"; \
+	else echo "no detached system running ($(RUN)/supervisor.pid not found)"; fi
+
+status: $(STAMP)
+	@$(VENV)/bin/hri status
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check common services tests bench
+	$(VENV)/bin/ruff format --check common services tests bench
+	$(VENV)/bin/mypy
+
+test: $(STAMP) lint
+	$(PY) -m pytest -n 2 --cov --cov-branch --cov-report=term:skip-covered $(ARGS)
+
+bench: $(STAMP)
+	$(PY) -m pytest -m slow $(ARGS)
+	$(PY) -m bench $(ARGS)
+
+clean:
+	rm -rf $(VENV) $(RUN) .coverage .coverage.* htmlcov .mypy_cache .ruff_cache
+
+# Freeze the valid examples of the current schema versions (new ones only; an edited
+# released example is refused: a breaking change needs a new namespace version).
+release-examples: $(STAMP)
+	$(PY) -m tests.contract.release

@@ -1,0 +1,1 @@
+"""Shared library of the HRI services: bus, XML codec, message models, configuration."""

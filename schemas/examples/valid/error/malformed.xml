@@ -1,0 +1,1 @@
+<error:Error xmlns:error="urn:hri:error:1" stamp="1797000000.25" seq="3" source="dialog" code="malformed" key="hri/biron/dialog/utterance"><reason>not well-formed XML: Premature end of data in tag text line 1</reason><excerpt>&lt;dialog:Utterance xmlns:dialog='urn:hri:dialog:1'&gt;&lt;text&gt;</excerpt></error:Error>

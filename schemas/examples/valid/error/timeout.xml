@@ -1,0 +1,1 @@
+<error:Error xmlns:error="urn:hri:error:1" stamp="5" seq="1" source="dialog" code="timeout" key="hri/biron/scene_model/query" corr="dialog-7"><reason>no reply on hri/biron/scene_model/query within 2 s</reason></error:Error>

@@ -1,0 +1,1 @@
+<system:ServiceStatus xmlns:system="urn:hri:system:1" stamp="1797000051" seq="7" source="supervisor" name="sensors" state="backoff" restarts="1" since="1797000051" exit_code="-9" reason="killed by SIGKILL; restart in 0.10 s"/>

@@ -1,0 +1,1 @@
+"""The execution supervisor: the router, process supervision and the system state."""

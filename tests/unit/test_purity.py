@@ -1,0 +1,33 @@
+"""Cores are pure: importing one brings no Zenoh, no lxml, no I/O library with it."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+CORES = sorted(
+    ".".join(p.relative_to(ROOT).with_suffix("").parts)
+    for p in (ROOT / "services").glob("*/core.py")
+)
+FORBIDDEN = ("zenoh", "lxml", "sqlite3", "socket", "subprocess")
+
+
+def test_there_are_cores():
+    assert "services.supervisor.core" in CORES
+
+
+@pytest.mark.parametrize("module", CORES)
+def test_core_imports_no_bus_and_no_io(module):
+    probe = (
+        f"import sys, {module}\n"
+        f"bad = [m for m in {FORBIDDEN!r} if m in sys.modules]\n"
+        "print(','.join(bad))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    assert result.stdout.strip() == ""
