@@ -59,8 +59,8 @@ test: $(STAMP) lint
 	$(PY) -m pytest -n 2 --cov --cov-branch --cov-report=term:skip-covered $(ARGS)
 
 bench: $(STAMP)
-	$(PY) -m pytest -m slow $(ARGS)
-	$(PY) -m bench $(ARGS)
+	$(PY) -m pytest -m slow $(ARGS) || [ $$? -eq 5 ]  # 5: no slow test yet
+	$(PY) -m bench | tee bench/RESULTS.md
 
 clean:
 	rm -rf $(VENV) $(RUN) .coverage .coverage.* htmlcov .mypy_cache .ruff_cache

@@ -44,11 +44,18 @@ def _err(text: str) -> None:
 
 
 def _open(args: argparse.Namespace) -> Bus:
+    """Connect; with ``--wait`` (status), keep trying while the router comes up."""
     config = bus_config(args)
-    try:
-        return Bus(config, "cli")
-    except BusError as exc:
-        raise CliError(f"{exc}\nhri: is the system running? Start it with 'make up'.") from None
+    deadline = time.monotonic() + getattr(args, "wait", 0.0)
+    while True:
+        try:
+            return Bus(config, "cli")
+        except BusError as exc:
+            if time.monotonic() >= deadline:
+                raise CliError(
+                    f"{exc}\nhri: is the system running? Start it with 'make up'."
+                ) from None
+            time.sleep(0.2)
 
 
 # -- status ----------------------------------------------------------------------

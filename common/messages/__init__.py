@@ -150,4 +150,15 @@ def decode(data: bytes, expected: Iterable[type[Message]] | type[Message] | None
 
 
 # Importing the family modules registers their models; they need the names above.
-from common.messages import dialog, error, system  # noqa: E402, F401
+from common.messages import (  # noqa: E402, F401
+    activity,
+    body,
+    config,
+    dialog,
+    error,
+    oas,
+    perception,
+    scene,
+    sensors,
+    system,
+)

@@ -1,0 +1,1 @@
+"""Benchmarks: each prints a markdown table of targets beside measured figures."""

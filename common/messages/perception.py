@@ -1,0 +1,285 @@
+"""Perception family (``urn:hri:perception:1``): what the 2D perception services see.
+
+``Track2D`` (Zivkovic ellipse trackers), ``Face``, ``Hand``, ``Gesture`` (pointing
+rays and the objects they may designate) and ``Speakers`` (sound source directions),
+all in the frame the document names (e.g. ``camera``).
+
+This module also holds the models of the geometry types of ``schemas/common.xsd``
+(:class:`Vec3`, :class:`Quaternion`, :class:`Pose`, :class:`Point2`, :class:`Box2`)
+and :func:`check_unique`; the other families import them from here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import ClassVar, Literal
+
+from pydantic import model_validator
+
+from common.binding import XmlModel, attr, element
+from common.messages import Spatial, register
+
+NS = "urn:hri:perception:1"
+
+
+def check_unique(values: Iterable[object], what: str) -> None:
+    """Raise ``ValueError`` naming the first value that occurs twice.
+
+    The schemas leave uniqueness to the models: with ``xs:unique``, libxml2 reports an
+    invalid key value as "No precomputed value available" instead of the value's own
+    error, so every invalid id or name would be refused with an unreadable reason.
+    """
+    seen: set[object] = set()
+    for value in values:
+        if value in seen:
+            raise ValueError(f"{what} {value!r} occurs twice")
+        seen.add(value)
+
+
+# -- geometry types of common.xsd ---------------------------------------------
+
+
+class Vec3(XmlModel):
+    """A point or vector, metres (or unitless for a direction), in the document's frame."""
+
+    x: float = attr()
+    y: float = attr()
+    z: float = attr()
+
+
+class Quaternion(XmlModel):
+    """An orientation as a unit quaternion ``w + xi + yj + zk``."""
+
+    w: float = attr()
+    x: float = attr()
+    y: float = attr()
+    z: float = attr()
+
+
+class Pose(XmlModel):
+    """Position in metres and orientation, in the document's frame."""
+
+    position: Vec3 = element()
+    orientation: Quaternion = element()
+
+
+class Point2(XmlModel):
+    """A point in image coordinates, pixels."""
+
+    u: float = attr()
+    v: float = attr()
+
+
+class Box2(XmlModel):
+    """An axis-aligned image box, pixels: top-left corner (u, v) and size."""
+
+    u: float = attr()
+    v: float = attr()
+    width: float = attr()
+    height: float = attr()
+
+
+# -- Track2D -------------------------------------------------------------------
+
+
+class Ellipse(XmlModel):
+    """State s = [θ, scale_x, scale_y, skew] of a Zivkovic ellipse tracker (seed eqs. 2-3).
+
+    Attributes
+    ----------
+    u, v : float
+        The centre θ, pixels.
+    scale_x, scale_y, skew : float
+        Cholesky factor ``U = [[scale_x, skew], [0, scale_y]]`` of the region's
+        second-moment matrix ``V = Uᵀ U``, pixels; the scales are > 0.
+    """
+
+    u: float = attr()
+    v: float = attr()
+    scale_x: float = attr()
+    scale_y: float = attr()
+    skew: float = attr()
+
+
+class Track(XmlModel):
+    """One tracked image region; ``id`` is stable while the track lives."""
+
+    id: int = attr()
+    confidence: float = attr()
+    label: str | None = attr(default=None)
+    ellipse: Ellipse = element()
+    box: Box2 | None = element(default=None)
+
+
+@register
+class Track2D(Spatial):
+    """The 2D tracks of one image (0 to 32)."""
+
+    TAG: ClassVar[str] = "Track2D"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "perception"
+
+    tracks: list[Track] = element(default_factory=list, tag="track")
+
+    @model_validator(mode="after")
+    def _check_ids(self) -> Track2D:
+        check_unique((item.id for item in self.tracks), "track id")
+        return self
+
+
+# -- Face ----------------------------------------------------------------------
+
+Gaze = Literal["toward", "left", "right", "away", "unknown"]
+
+
+class FaceEntry(XmlModel):
+    """One detected face.
+
+    Attributes
+    ----------
+    gaze : {"toward", "left", "right", "away", "unknown"}
+        Gaze class; ``toward`` is looking at the robot.
+    box : Box2
+        Image box of the face, pixels.
+    position : Vec3, optional
+        Centre of the face, metres, in the document's frame.
+    """
+
+    id: int = attr()
+    confidence: float = attr()
+    gaze: Gaze = attr()
+    box: Box2 = element()
+    position: Vec3 | None = element(default=None)
+
+
+@register
+class Face(Spatial):
+    """The faces of one image (0 to 16)."""
+
+    TAG: ClassVar[str] = "Face"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "perception"
+
+    faces: list[FaceEntry] = element(default_factory=list, tag="face")
+
+    @model_validator(mode="after")
+    def _check_ids(self) -> Face:
+        check_unique((item.id for item in self.faces), "face id")
+        return self
+
+
+# -- Hand ----------------------------------------------------------------------
+
+
+class HandEntry(XmlModel):
+    """One detected hand.
+
+    Attributes
+    ----------
+    side : {"left", "right", "unknown"}
+        Which of the person's hands.
+    posture : str, optional
+        Hand shape, e.g. ``open``, ``fist``, ``point``.
+    box : Box2, optional
+        Image box, pixels.
+    centre : Point2
+        Centre of the palm, pixels.
+    position : Vec3, optional
+        Centre of the palm, metres, in the document's frame.
+    """
+
+    id: int = attr()
+    side: Literal["left", "right", "unknown"] = attr()
+    confidence: float = attr()
+    posture: str | None = attr(default=None)
+    box: Box2 | None = element(default=None)
+    centre: Point2 = element()
+    position: Vec3 | None = element(default=None)
+
+
+@register
+class Hand(Spatial):
+    """The hands of one image (0 to 8)."""
+
+    TAG: ClassVar[str] = "Hand"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "perception"
+
+    hands: list[HandEntry] = element(default_factory=list, tag="hand")
+
+    @model_validator(mode="after")
+    def _check_ids(self) -> Hand:
+        check_unique((item.id for item in self.hands), "hand id")
+        return self
+
+
+# -- Gesture -------------------------------------------------------------------
+
+
+class Target(XmlModel):
+    """An object the pointing ray may designate, with its probability."""
+
+    object: str = attr()
+    probability: float = attr()
+
+
+@register
+class Gesture(Spatial):
+    """The gesture a person makes now.
+
+    Attributes
+    ----------
+    kind : {"pointing", "waving", "beckoning", "none"}
+    person : int
+        Track id of the person.
+    origin : Vec3, optional
+        Start of the pointing ray (the hand), metres.
+    direction : Vec3, optional
+        Direction of the pointing ray, a unit vector.
+    targets : list of Target
+        Objects the ray may designate (0 to 16).
+    """
+
+    TAG: ClassVar[str] = "Gesture"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "perception"
+
+    kind: Literal["pointing", "waving", "beckoning", "none"] = attr()
+    confidence: float = attr()
+    person: int = attr()
+    origin: Vec3 | None = element(default=None)
+    direction: Vec3 | None = element(default=None)
+    targets: list[Target] = element(default_factory=list, tag="target")
+
+
+# -- Speakers ------------------------------------------------------------------
+
+
+class Speaker(XmlModel):
+    """One sound source.
+
+    Attributes
+    ----------
+    azimuth : float
+        Direction, radians in [-π, π], positive to the left.
+    voice : bool
+        True when a face was found in that direction: a person speaks.
+    person : int, optional
+        Track id of the person speaking, when known.
+    """
+
+    azimuth: float = attr()
+    confidence: float = attr()
+    voice: bool = attr()
+    person: int | None = attr(default=None)
+
+
+@register
+class Speakers(Spatial):
+    """The sound sources localised in one audio window (0 to 8)."""
+
+    TAG: ClassVar[str] = "Speakers"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "perception"
+
+    speakers: list[Speaker] = element(default_factory=list, tag="speaker")

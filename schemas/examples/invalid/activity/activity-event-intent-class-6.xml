@@ -1,0 +1,2 @@
+<!-- expect: invalid: maxInclusive -->
+<activity:ActivityEvent xmlns:activity="urn:hri:activity:1" stamp="1797000100.5" seq="1204" source="activity" person="3" activity="wave" phase="began" confidence="0.91" intent_class="6"/>

@@ -1,0 +1,2 @@
+<!-- expect: invalid: Missing child element -->
+<activity:ActivityState xmlns:activity="urn:hri:activity:1" stamp="1797000100.5" seq="1204" source="activity" person="3"/>

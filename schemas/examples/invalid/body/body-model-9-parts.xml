@@ -1,0 +1,31 @@
+<!-- expect: invalid: This element is not expected -->
+<body:BodyModel xmlns:body="urn:hri:body:1" stamp="1797000100.5" seq="1204" source="fusion" frame="base" person="3" iterations="7" residual="0.021" lost="false">
+  <part name="torso" confidence="0.95" support="3120" length="0.55" radius_top="0.17" radius_bottom="0.14">
+    <pose><position x="2.1" y="0.2" z="1.45"/><orientation w="0" x="1" y="0" z="0"/></pose>
+  </part>
+  <part name="head" confidence="0.92" support="610" length="0.24" radius_top="0.085" radius_bottom="0.09">
+    <pose><position x="2.1" y="0.2" z="1.52"/><orientation w="1" x="0" y="0" z="0"/></pose>
+  </part>
+  <part name="upper_arm_left" confidence="0.81" support="420" length="0.3" radius_top="0.05" radius_bottom="0.042">
+    <pose><position x="2.1" y="0.0" z="1.43"/><orientation w="0" x="1" y="0" z="0"/></pose>
+  </part>
+  <part name="lower_arm_left" confidence="0.74" support="310" length="0.27" radius_top="0.04" radius_bottom="0.03">
+    <pose><position x="2.1" y="0.0" z="1.13"/><orientation w="0" x="1" y="0" z="0"/></pose>
+  </part>
+  <part name="upper_arm_right" confidence="0.83" support="440" length="0.3" radius_top="0.05" radius_bottom="0.042">
+    <pose><position x="2.1" y="0.4" z="1.43"/><orientation w="0" x="1" y="0" z="0"/></pose>
+  </part>
+  <part name="lower_arm_right" confidence="0.7" support="260" length="0.27" radius_top="0.04" radius_bottom="0.03">
+    <pose><position x="2.1" y="0.4" z="1.13"/><orientation w="0.7071068" x="0" y="-0.7071068" z="0"/></pose>
+  </part>
+  <part name="upper_leg_left" confidence="0.88" support="980" length="0.45" radius_top="0.08" radius_bottom="0.06">
+    <pose><position x="2.1" y="0.1" z="0.92"/><orientation w="0" x="1" y="0" z="0"/></pose>
+  </part>
+  <part name="lower_leg_left" confidence="0.85" support="760" length="0.45" radius_top="0.055" radius_bottom="0.04">
+    <pose><position x="2.1" y="0.1" z="0.47"/><orientation w="0" x="1" y="0" z="0"/></pose>
+  </part>
+  <part name="upper_leg_right" confidence="0.87" support="960" length="0.45" radius_top="0.08" radius_bottom="0.06">
+    <pose><position x="2.1" y="0.3" z="0.92"/><orientation w="0" x="1" y="0" z="0"/></pose>
+  </part>
+  <plausibility verdict="plausible" age_class="adult"/>
+</body:BodyModel>

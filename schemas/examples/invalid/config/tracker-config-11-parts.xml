@@ -1,0 +1,14 @@
+<!-- expect: invalid: This element is not expected -->
+<config:TrackerConfig xmlns:config="urn:hri:config:1" stamp="1797000102" seq="5" source="supervisor" target="fusion">
+  <part name="torso" granularity="fine" weight="1"/>
+  <part name="head" granularity="coarse" weight="1"/>
+  <part name="upper_arm_left" granularity="fine" weight="1"/>
+  <part name="lower_arm_left" granularity="fine" weight="1"/>
+  <part name="upper_arm_right" granularity="fine" weight="1"/>
+  <part name="lower_arm_right" granularity="fine" weight="1"/>
+  <part name="upper_leg_left" granularity="coarse" weight="1"/>
+  <part name="lower_leg_left" granularity="coarse" weight="1"/>
+  <part name="upper_leg_right" granularity="coarse" weight="1"/>
+  <part name="lower_leg_right" granularity="off"/>
+  <part name="head" granularity="coarse"/>
+</config:TrackerConfig>

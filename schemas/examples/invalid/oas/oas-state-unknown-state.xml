@@ -1,0 +1,2 @@
+<!-- expect: invalid: enumeration -->
+<oas:OasState xmlns:oas="urn:hri:oas:1" stamp="1797000100" seq="0" source="oas" state="objalert"/>

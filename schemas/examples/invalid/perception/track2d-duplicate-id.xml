@@ -1,0 +1,2 @@
+<!-- expect: invalid: track id 3 occurs twice -->
+<perception:Track2D xmlns:perception="urn:hri:perception:1" stamp="1797000100.52" seq="3011" source="perception" frame="camera"><track id="3" confidence="0.91"><ellipse u="161.5" v="72.25" scale_x="14.5" scale_y="18.75" skew="1.2"/></track><track id="3" confidence="0.8"><ellipse u="118" v="140.5" scale_x="9.25" scale_y="12" skew="-3.4"/></track></perception:Track2D>

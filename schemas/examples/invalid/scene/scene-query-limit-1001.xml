@@ -1,0 +1,2 @@
+<!-- expect: invalid: maxInclusive -->
+<scene:SceneQuery xmlns:scene="urn:hri:scene:1" stamp="1797000105" seq="12" source="oas" id="q-12" limit="1001"><match type="cup"/></scene:SceneQuery>

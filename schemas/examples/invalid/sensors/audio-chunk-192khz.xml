@@ -1,0 +1,2 @@
+<!-- expect: invalid: maxInclusive -->
+<sensors:AudioChunk xmlns:sensors="urn:hri:sensors:1" stamp="1797000100.48" seq="5020" source="sensors" sample_rate="192000" channels="2"><samples dtype="int16" shape="40 2" encoding="base64">AAAWCQIBaggDAq4HAAMAAPgDAgHnBAMCzgUAA6kG+AN4B+cEOAjOBekIqQaICXgHFgo4CJAK6Qj2CogJRwsWCoILkAqoC/YKtwtHC7ALgguTC6gLXwu3CxYLsAu3CpMLRApfC74JFgslCbcKeghECr8Hvgn2BiUJHwZ6CDwFvwdQBPYGWwMfBmACPAVgAVAEXgBbA1z/YAJa/mABW/1eAA==</samples></sensors:AudioChunk>

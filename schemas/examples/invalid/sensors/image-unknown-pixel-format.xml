@@ -1,0 +1,2 @@
+<!-- expect: invalid: enumeration -->
+<sensors:Image xmlns:sensors="urn:hri:sensors:1" stamp="1797000100.52" seq="3011" source="sensors" frame="camera" width="16" height="12" pixel_format="yuv422"><pixels dtype="uint8" shape="12 16" encoding="base64">ND5IUlxmcHqEjpiirLbAytTe6PL8BhAaJC44QkxWND5IUlxmcHqEjpiirLbAytTe6PL8BhAaJC44QkxWND5IUlxmcHqEjpiirLbAytTe6PL8BhAaJC44QkxWND5IUlxmcHqEjpiirLbAytTe6PL8BhAaJC44QkxWND5IUlxmcHqEjpiirLbAytTe6PL8BhAaJC44QkxWND5IUlxmcHqEjpiirLbAytTe6PL8BhAaJC44QkxWND5IUlxmcHqEjpii</pixels></sensors:Image>

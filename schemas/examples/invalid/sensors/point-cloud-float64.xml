@@ -1,0 +1,2 @@
+<!-- expect: invalid: enumeration -->
+<sensors:PointCloud xmlns:sensors="urn:hri:sensors:1" stamp="1797000100.5" seq="1204" source="sensors" frame="tof" width="160" height="124" min_range="0.5" max_range="7.5"><points dtype="float64" shape="4 3" encoding="base64">AAAAQIiNqr8AAABAq56gPwAAACCJOv8/AAAAIHjRxT8AAACApTnpvwAAAKAW1/8/AAAAYDRwrz8AAABAZ7HrvwAAAKD+4v4/AAAAgE1kyD8AAADgYPrgPwAAAKDXHQBA</points></sensors:PointCloud>

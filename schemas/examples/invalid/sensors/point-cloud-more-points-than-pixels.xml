@@ -1,0 +1,2 @@
+<!-- expect: invalid: 9 points exceed the 4×2 sensor image -->
+<sensors:PointCloud xmlns:sensors="urn:hri:sensors:1" stamp="1797000100.5" seq="1204" source="sensors" frame="tof" width="4" height="2" min_range="0.5" max_range="7.5"><points dtype="float32" shape="9 3" encoding="base64">QmxUvVr1BD1J1Pk/wYsuPizNSb+1uP4/o4F7PTqLXb/1F/c/bCJDPgfTBz+97gBAJNWSvYbc5b5Xofw/XIYQPkP11b5C7/k/Pg9DPvB3i75jqQBAbTX9u4heh77+Ffs/EY4qPsTCSL+zav0/</points></sensors:PointCloud>
