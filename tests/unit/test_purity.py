@@ -22,9 +22,13 @@ def test_there_are_cores():
 
 @pytest.mark.parametrize("module", CORES)
 def test_core_imports_no_bus_and_no_io(module):
+    # Compare with what was loaded before the import: coverage, when it measures
+    # the child, brings sqlite3 and socket along by itself.
     probe = (
-        f"import sys, {module}\n"
-        f"bad = [m for m in {FORBIDDEN!r} if m in sys.modules]\n"
+        "import sys\n"
+        "before = set(sys.modules)\n"
+        f"import {module}\n"
+        f"bad = [m for m in {FORBIDDEN!r} if m in sys.modules and m not in before]\n"
         "print(','.join(bad))\n"
     )
     result = subprocess.run(
