@@ -60,7 +60,7 @@ test: $(STAMP) lint
 
 bench: $(STAMP)
 	$(PY) -m pytest -m slow $(ARGS) || [ $$? -eq 5 ]  # 5: no slow test yet
-	$(PY) -m bench | tee bench/RESULTS.md
+	$(PY) -m bench > bench/RESULTS.new && mv bench/RESULTS.new bench/RESULTS.md && cat bench/RESULTS.md
 
 clean:
 	rm -rf $(VENV) $(RUN) .coverage .coverage.* htmlcov .mypy_cache .ruff_cache

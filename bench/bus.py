@@ -71,7 +71,7 @@ def one_way(
     sent: dict[int, float] = {}
     raw: list[float] = []
     ours: list[float] = []
-    raw_key, our_key = "hri/bench/raw/x", "hri/bench/ours/x"
+    raw_key, our_key = f"hri/bench/raw/{kind.TAG}", f"hri/bench/ours/{kind.TAG}"
 
     def on_raw(sample: zenoh.Sample) -> None:
         data = sample.payload.to_bytes()

@@ -26,6 +26,7 @@ def point_cloud(points: int = 19_840) -> PointCloud:
     xyz = rng.uniform(-3, 3, size=(points, 3)).astype(np.float32)
     return PointCloud(
         stamp=1.0,
+        source="bench",
         frame="tof",
         width=160,
         height=124,
