@@ -14,7 +14,7 @@ ServiceStateName = Literal[
 ]
 
 
-class ServiceEntry(XmlModel):
+class ServiceFields(XmlModel):
     """One supervised service: its state, process and restart history."""
 
     name: str = attr()
@@ -27,22 +27,17 @@ class ServiceEntry(XmlModel):
     reason: str | None = attr(default=None)
 
 
+class ServiceEntry(ServiceFields):
+    """A ``service`` element of ``SystemState``."""
+
+
 @register
-class ServiceStatus(Message):
+class ServiceStatus(Message, ServiceFields):
     """One service's entry as a document of its own, published when it changes."""
 
     TAG: ClassVar[str] = "ServiceStatus"
     NAMESPACE: ClassVar[str] = NS
     PREFIX: ClassVar[str] = "system"
-
-    name: str = attr()
-    state: ServiceStateName = attr()
-    pid: int | None = attr(default=None)
-    restarts: int = attr(default=0)
-    started: float | None = attr(default=None)
-    since: float = attr()
-    exit_code: int | None = attr(default=None)
-    reason: str | None = attr(default=None)
 
 
 @register
