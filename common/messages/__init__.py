@@ -161,4 +161,5 @@ from common.messages import (  # noqa: E402, F401
     scene,
     sensors,
     system,
+    truth,
 )

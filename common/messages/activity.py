@@ -12,7 +12,7 @@ from pydantic import model_validator
 
 from common.binding import XmlModel, attr, element
 from common.messages import Message, register
-from common.messages.perception import check_unique
+from common.messages.geometry import check_unique
 
 NS = "urn:hri:activity:1"
 

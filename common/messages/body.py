@@ -13,7 +13,7 @@ from pydantic import BeforeValidator, model_validator
 
 from common.binding import XmlModel, attr, element
 from common.messages import Spatial, register
-from common.messages.perception import Pose, check_unique
+from common.messages.geometry import Pose, check_unique
 
 NS = "urn:hri:body:1"
 
@@ -49,8 +49,12 @@ class Part(XmlModel):
         In [0, 1].
     support : int
         Number of cloud points assigned to the part in the last fit.
-    length, radius_top, radius_bottom : float
-        Size, metres.
+    length : float
+        Along local z, metres.
+    radius_top, radius_bottom : float
+        Semi-axes along local x of the proximal and distal ends, metres.
+    minor_top, minor_bottom : float, optional
+        Semi-axes along local y, metres; absent, the section is circular.
     pose : Pose
         Origin at the centre of the top (proximal) end, axis along local z, in the
         document's frame.
@@ -62,6 +66,8 @@ class Part(XmlModel):
     length: float = attr()
     radius_top: float = attr()
     radius_bottom: float = attr()
+    minor_top: float | None = attr(default=None)
+    minor_bottom: float | None = attr(default=None)
     pose: Pose = element()
 
 

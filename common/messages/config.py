@@ -12,7 +12,7 @@ from pydantic import model_validator
 from common.binding import XmlModel, attr, element
 from common.messages import Message, register
 from common.messages.body import PartName
-from common.messages.perception import check_unique
+from common.messages.geometry import check_unique
 
 NS = "urn:hri:config:1"
 

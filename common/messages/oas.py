@@ -12,7 +12,7 @@ from typing import ClassVar, Literal
 from common.arrays import Array
 from common.binding import attr, element
 from common.messages import Answer, Message, register
-from common.messages.perception import Vec3
+from common.messages.geometry import Vec3
 
 NS = "urn:hri:oas:1"
 

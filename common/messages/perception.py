@@ -3,80 +3,19 @@
 ``Track2D`` (Zivkovic ellipse trackers), ``Face``, ``Hand``, ``Gesture`` (pointing
 rays and the objects they may designate) and ``Speakers`` (sound source directions),
 all in the frame the document names (e.g. ``camera``).
-
-This module also holds the models of the geometry types of ``schemas/common.xsd``
-(:class:`Vec3`, :class:`Quaternion`, :class:`Pose`, :class:`Point2`, :class:`Box2`)
-and :func:`check_unique`; the other families import them from here.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from typing import ClassVar, Literal
 
 from pydantic import model_validator
 
 from common.binding import XmlModel, attr, element
 from common.messages import Spatial, register
+from common.messages.geometry import Box2, Point2, Vec3, check_unique
 
 NS = "urn:hri:perception:1"
-
-
-def check_unique(values: Iterable[object], what: str) -> None:
-    """Raise ``ValueError`` naming the first value that occurs twice.
-
-    The schemas leave uniqueness to the models: with ``xs:unique``, libxml2 reports an
-    invalid key value as "No precomputed value available" instead of the value's own
-    error, so every invalid id or name would be refused with an unreadable reason.
-    """
-    seen: set[object] = set()
-    for value in values:
-        if value in seen:
-            raise ValueError(f"{what} {value!r} occurs twice")
-        seen.add(value)
-
-
-# -- geometry types of common.xsd ---------------------------------------------
-
-
-class Vec3(XmlModel):
-    """A point or vector, metres (or unitless for a direction), in the document's frame."""
-
-    x: float = attr()
-    y: float = attr()
-    z: float = attr()
-
-
-class Quaternion(XmlModel):
-    """An orientation as a unit quaternion ``w + xi + yj + zk``."""
-
-    w: float = attr()
-    x: float = attr()
-    y: float = attr()
-    z: float = attr()
-
-
-class Pose(XmlModel):
-    """Position in metres and orientation, in the document's frame."""
-
-    position: Vec3 = element()
-    orientation: Quaternion = element()
-
-
-class Point2(XmlModel):
-    """A point in image coordinates, pixels."""
-
-    u: float = attr()
-    v: float = attr()
-
-
-class Box2(XmlModel):
-    """An axis-aligned image box, pixels: top-left corner (u, v) and size."""
-
-    u: float = attr()
-    v: float = attr()
-    width: float = attr()
-    height: float = attr()
 
 
 # -- Track2D -------------------------------------------------------------------

@@ -14,7 +14,7 @@ from pydantic import model_validator
 from common.arrays import Array
 from common.binding import XmlModel, attr, element
 from common.messages import Answer, Message, register
-from common.messages.perception import Vec3, check_unique
+from common.messages.geometry import Vec3, check_unique
 
 NS = "urn:hri:scene:1"
 

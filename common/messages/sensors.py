@@ -15,6 +15,7 @@ from pydantic import model_validator
 from common.arrays import Array
 from common.binding import attr, element
 from common.messages import Message, Spatial, register
+from common.messages.geometry import Pose
 
 NS = "urn:hri:sensors:1"
 
@@ -178,6 +179,8 @@ class CameraInfo(Spatial):
         Principal point, pixels.
     pan, tilt : float, optional
         Current pan and tilt, radians (as in :class:`CameraCommand`).
+    pose : Pose, optional
+        The optical frame (x right, y down, z forward) in the world frame, metres.
     """
 
     TAG: ClassVar[str] = "CameraInfo"
@@ -192,3 +195,4 @@ class CameraInfo(Spatial):
     cy: float = attr()
     pan: float | None = attr(default=None)
     tilt: float | None = attr(default=None)
+    pose: Pose | None = element(default=None)

@@ -1,0 +1,1 @@
+<truth:ActivityLabel xmlns:truth="urn:hri:truth:1" stamp="1797000100.5" seq="88" source="sensors" person="1" activity="wave" phase="activity" subject="subject-a" sequence="wave-a-03"/>
