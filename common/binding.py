@@ -23,11 +23,13 @@ import types
 import typing
 from dataclasses import dataclass
 from enum import Enum
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
-from lxml import etree
 from pydantic import BaseModel, ConfigDict, Field
 from pydantic_core import PydanticUndefined
+
+if TYPE_CHECKING:  # lxml loads on first use: importing the models alone stays light
+    from lxml import etree
 
 _KIND = "xml_kind"
 _NAME = "xml_name"
@@ -146,11 +148,13 @@ class XmlModel(BaseModel):
 
     def to_element(self, tag: str, nsmap: dict[str | None, str] | None = None) -> etree._Element:
         """The element of this model, named ``tag`` (Clark notation for a root)."""
+        from lxml import etree
+
         el = etree.Element(tag, nsmap=nsmap)
-        self._write(el)
+        self._write(el, etree.SubElement)
         return el
 
-    def _write(self, el: etree._Element) -> None:
+    def _write(self, el: etree._Element, sub_element: Any) -> None:
         plan = self._plan()
         values = self.__dict__
         attrib = el.attrib
@@ -165,9 +169,9 @@ class XmlModel(BaseModel):
             if value is None:
                 continue
             for item in value if plan.children[tag].repeated else (value,):
-                child = etree.SubElement(el, tag)
+                child = sub_element(el, tag)
                 if isinstance(item, XmlModel):
-                    item._write(child)
+                    item._write(child, sub_element)
                 else:
                     child.text = _lexical(item)
 

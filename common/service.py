@@ -97,12 +97,16 @@ def stop_on_signals() -> threading.Event:
 
 def run_service(
     name: str,
-    declare: Callable[[Bus, argparse.Namespace], None],
+    declare: Callable[[Bus, argparse.Namespace], Callable[[threading.Event], None] | None],
     argv: Sequence[str] | None = None,
     *,
     parser: argparse.ArgumentParser | None = None,
 ) -> int:
     """Parse the command line, open the bus, let ``declare`` set up the node, serve.
+
+    ``declare`` may return the node's own loop (a function of the stop event), for a node
+    paced by something else than its inputs, such as a sensor's frame rate; by default the
+    bus's loop serves.
 
     Returns the process exit code: 0 after a clean stop, 2 for a bad
     configuration, 1 for any other error the project raises.
@@ -122,10 +126,10 @@ def run_service(
         log.error("%s: %s", name, exc)
         return 1
     try:
-        declare(bus, args)
+        loop = declare(bus, args) or bus.run
         bus.declare_alive()
         log.info("%s ready on %s", name, bus.own())
-        bus.run(stop)
+        loop(stop)
     except ConfigError as exc:
         log.error("%s: bad configuration: %s", name, exc)
         return 2

@@ -14,14 +14,15 @@ anything else with :class:`~common.errors.Rejected`.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import ClassVar, TypeVar
+from typing import TYPE_CHECKING, ClassVar, TypeVar
 
-from lxml import etree
 from pydantic import ValidationError
 
 from common.binding import XmlModel, attr
 from common.errors import ContractError, Rejected
-from common.xml import parse, registry, root_name
+
+if TYPE_CHECKING:  # the XML layer loads on first use: a core may hold messages without it
+    from lxml import etree
 
 DEFAULT_MAX_BYTES = 64 * 1024
 
@@ -93,6 +94,8 @@ def prefixes() -> dict[str, str]:
 
 def to_tree(message: Message) -> etree._Element:
     """The validated element tree of a message, root in its family namespace."""
+    from common.xml import registry
+
     cls = type(message)
     if type_of(cls.NAMESPACE, cls.type_name()) is not cls:
         raise ContractError(f"{cls.__name__} is not a registered message type")
@@ -106,11 +109,15 @@ def to_tree(message: Message) -> etree._Element:
 
 def encode(message: Message) -> bytes:
     """Serialise a message to the bytes that go on the bus, validating it first."""
+    from lxml import etree
+
     return etree.tostring(to_tree(message), encoding="utf-8")
 
 
 def from_tree(root: etree._Element, expected: Iterable[type[Message]] | None = None) -> Message:
     """Validate a parsed tree and build its model (see :func:`decode`)."""
+    from common.xml import registry, root_name
+
     namespace, name = root_name(root)
     cls = type_of(namespace, name)
     if cls is None:
@@ -141,6 +148,8 @@ def decode(data: bytes, expected: Iterable[type[Message]] | type[Message] | None
         The types acceptable here; the size limit is the largest of theirs.
         Without it any registered type is accepted, up to the global limit.
     """
+    from common.xml import parse
+
     if isinstance(expected, type):
         expected = (expected,)
     allowed = tuple(expected) if expected is not None else None

@@ -1,0 +1,58 @@
+"""``python -m services.sensors``: the simulated world live, or a recording played back."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+
+from common.bus import Bus
+from common.errors import ConfigError
+from common.service import run_service
+from services.sensors.core import World
+from services.sensors.node import SensorsNode
+from services.sensors.scenario import Scenario, parse_scenario
+
+DEFAULT_SCENARIO = Path("deploy/scenarios/default.toml")
+
+
+def load_scenario(path: Path, seed: int | None = None) -> Scenario:
+    """Read and check a scenario file (``seed`` overrides its own)."""
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"cannot read scenario {path}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"scenario {path} is not valid TOML: {exc}") from None
+    if seed is not None:
+        data["seed"] = seed
+    return parse_scenario(data, str(path))
+
+
+def declare(bus: Bus, args: argparse.Namespace) -> Callable[[threading.Event], None]:
+    scenario = load_scenario(args.scenario, args.seed)
+    epoch = time.time() if args.epoch is None else args.epoch
+    return SensorsNode(bus, World(scenario, epoch)).run
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m services.sensors",
+        description="Publish the simulated world's sensors and ground truth at their rates.",
+    )
+    parser.add_argument(
+        "--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario file (TOML)"
+    )
+    parser.add_argument("--seed", type=int, help="override the scenario's seed")
+    parser.add_argument(
+        "--epoch", type=float, help="stamp of world time 0, seconds (default: the wall clock)"
+    )
+    return run_service("sensors", declare, argv, parser=parser)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

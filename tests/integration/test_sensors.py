@@ -1,0 +1,109 @@
+"""The sensors service on a real bus: streams at their rates, camera commands, bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+from common.messages import encode
+from common.messages.error import Error
+from common.messages.sensors import CameraCommand, CameraInfo, Image, PointCloud
+from common.messages.truth import ActivityLabel
+from tests.conftest import ROOT, System, spinning, wait_for
+
+SENSORS = '[[service]]\nname = "sensors"\nmodule = "services.sensors"\n'
+
+
+@pytest.fixture(scope="module")
+def sensors(tmp_path_factory):
+    system = System(tmp_path_factory.mktemp("sensors"), SENSORS)
+    probe = system.client("probe")
+    wait_for(lambda: "sensors" in probe.alive(), timeout=60)
+    yield system
+    probe.close()
+    system.stop()
+
+
+class Collector:
+    def __init__(self) -> None:
+        self.items: list = []
+        self.lock = threading.Lock()
+
+    def __call__(self, message) -> None:
+        with self.lock:
+            self.items.append(message)
+
+    def snapshot(self) -> list:
+        with self.lock:
+            return list(self.items)
+
+
+def test_streams_arrive_at_their_rates_with_regular_stamps(sensors):
+    with sensors.client() as bus:
+        tof, camera, labels = Collector(), Collector(), Collector()
+        bus.subscribe(bus.key("sensors", "tof"), PointCloud, tof, stream=False, capacity=64)
+        bus.subscribe(bus.key("sensors", "camera"), Image, camera, stream=False, capacity=64)
+        bus.subscribe(bus.key("sensors", "truth", "activity"), ActivityLabel, labels, stream=False)
+        with spinning(bus):
+            wait_for(lambda: len(tof.snapshot()) >= 20 and len(camera.snapshot()) >= 8, 30)
+        clouds = tof.snapshot()
+        assert bus.errors_sent == 0
+    stamps = np.array([c.stamp for c in clouds])
+    steps = np.diff(stamps) * 15.0
+    # every stamp is on the sensor's 15 Hz grid; a skipped frame leaves a whole gap
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-4)  # float64 stamps near 1.8e9 s
+    assert np.all(np.round(steps) >= 1)
+    assert clouds[0].width == 160 and clouds[0].height == 124
+    assert camera.snapshot()[0].width == 320
+    assert {label.person for label in labels.snapshot()} == {1}
+
+
+def test_camera_obeys_pan_tilt_commands(sensors):
+    with sensors.client() as bus:
+        infos = Collector()
+        bus.subscribe(bus.key("sensors", "camera", "info"), CameraInfo, infos, stream=True)
+        command = bus.publisher(bus.key("sensors", "camera", "command"), stream=False)
+        with spinning(bus):
+            wait_for(lambda: infos.snapshot(), 20)
+            command.wait_for_subscribers(5)
+            command.put(CameraCommand(stamp=0.0, id="look-left", pan=0.4, tilt=0.1))
+            done = wait_for(
+                lambda: [i for i in infos.snapshot() if abs((i.pan or 0) - 0.4) < 1e-9], 20
+            )
+        assert done[-1].tilt == pytest.approx(0.1)
+
+
+def test_a_bad_command_is_refused_and_the_streams_go_on(sensors):
+    with sensors.client() as bus:
+        errors, clouds = Collector(), Collector()
+        bus.subscribe(bus.key("sensors", "error"), Error, errors, stream=False)
+        bus.subscribe(bus.key("sensors", "tof"), PointCloud, clouds, stream=True)
+        raw = bus.publisher(bus.key("sensors", "camera", "command"), stream=False)
+        command = CameraCommand(stamp=0.0, source="tester", id="c", pan=0.1, tilt=0.0)
+        document = encode(command).replace(b'tilt="0.0"', b'tilt="9.0"')
+        with spinning(bus):
+            raw.wait_for_subscribers(5)
+            raw.put_bytes(document)
+            error = wait_for(lambda: errors.snapshot(), 20)[0]
+            seen = len(clouds.snapshot())
+            wait_for(lambda: len(clouds.snapshot()) > seen + 3, 20)
+    assert error.code == "invalid"
+    assert "camera/command" in error.key
+
+
+def test_a_bad_scenario_stops_the_service_naming_the_field(sensors, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        (ROOT / "deploy" / "scenarios" / "default.toml").read_text().replace('"blue"', '"mauve"')
+    )
+    result = subprocess.run(
+        [sys.executable, "-m", "services.sensors", "--scenario", str(bad),
+         "--connect", sensors.endpoint, "--robot", sensors.robot],
+        cwd=ROOT, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert result.returncode == 2
+    assert "objects.0" in result.stderr and "mauve" in result.stderr
