@@ -304,6 +304,8 @@ def cmd_say(args: argparse.Namespace, bus: Bus, stop: threading.Event) -> int:
 
 
 Command = Callable[[argparse.Namespace, Bus, threading.Event], int]
+#: A command that checks its arguments, then opens the bus itself if it needs one.
+Standalone = Callable[[argparse.Namespace, threading.Event], int]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -350,6 +352,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--user", help="who speaks (a name)")
     p.add_argument("--timeout", type=float, default=10.0, help="wait this long for a reply (s)")
     p.set_defaults(run=cmd_say)
+
+    from common.cli import snapshot  # after CliError and friends exist: it uses them
+
+    snapshot.add_parser(sub)
     return parser
 
 
@@ -362,18 +368,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         if value is not None and value < 0:
             parser.error(f"--{name} must not be negative, found {value}")
     stop = threading.Event()
+    run: Standalone = getattr(args, "standalone", None) or _with_bus(args.run)
     try:
-        bus = _open(args)
-    except (CliError, ConfigError) as exc:
-        _err(str(exc))
-        return EXIT_USAGE if isinstance(exc, ConfigError) else EXIT_FAIL
-    try:
-        run: Command = args.run
-        return run(args, bus, stop)
+        return run(args, stop)
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
+    except ConfigError as exc:
+        _err(str(exc))
+        return EXIT_USAGE
     except (CliError, BusError, RemoteError, Rejected) as exc:
         _err(str(exc))
         return EXIT_FAIL
-    finally:
-        bus.close()
+
+
+def _with_bus(command: Command) -> Standalone:
+    """``command`` on a bus opened for it and closed after it."""
+
+    def run(args: argparse.Namespace, stop: threading.Event) -> int:
+        bus = _open(args)
+        try:
+            return command(args, bus, stop)
+        finally:
+            bus.close()
+
+    return run

@@ -6,9 +6,12 @@ import subprocess
 import sys
 import threading
 
+import cv2
 import numpy as np
+import open3d as o3d
 import pytest
 
+from common.cli import main
 from common.messages import encode
 from common.messages.error import Error
 from common.messages.sensors import CameraCommand, CameraInfo, Image, PointCloud
@@ -107,3 +110,18 @@ def test_a_bad_scenario_stops_the_service_naming_the_field(sensors, tmp_path):
     )  # fmt: skip
     assert result.returncode == 2
     assert "objects.0" in result.stderr and "mauve" in result.stderr
+
+
+def test_snapshot_writes_the_image_with_its_truth_and_the_cloud(sensors, tmp_path, capsys):
+    bus_args = ["--robot", sensors.robot, "--connect", sensors.endpoint]
+    picture = tmp_path / "camera.png"
+    assert main([*bus_args, "snapshot", "sensors/camera", str(picture)]) == 0
+    assert "faces, hands, tracks" in capsys.readouterr().out
+    image = cv2.imread(str(picture))
+    assert image.shape == (480, 640, 3)  # enlarged twice for the drawing
+    cloud_file = tmp_path / "tof.ply"
+    assert main([*bus_args, "snapshot", "sensors/tof", str(cloud_file)]) == 0
+    cloud = o3d.io.read_point_cloud(str(cloud_file))
+    assert len(cloud.points) > 0.9 * 160 * 124
+    assert main([*bus_args, "snapshot", "sensors/tof", str(tmp_path / "tof.png")]) == 1
+    assert "write a .ply file" in capsys.readouterr().err
