@@ -9,6 +9,7 @@ import time
 import tomllib
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from common.bus import Bus
 from common.errors import ConfigError
@@ -21,16 +22,43 @@ DEFAULT_SCENARIO = Path("deploy/scenarios/default.toml")
 
 
 def load_scenario(path: Path, seed: int | None = None) -> Scenario:
-    """Read and check a scenario file (``seed`` overrides its own)."""
+    """Read and check a scenario file (``seed`` overrides its own).
+
+    A file may start from another: ``base = "default.toml"`` (relative to the file) takes
+    every field of that scenario, and the file's own tables are merged over it; lists
+    (objects, people, lighting) replace the base's.
+    """
+    data = _read_scenario(path, seen=())
+    if seed is not None:
+        data["seed"] = seed
+    return parse_scenario(data, str(path))
+
+
+def _read_scenario(path: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
+    if path.resolve() in seen:
+        raise ConfigError(f"scenario {path}: its bases include itself")
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigError(f"cannot read scenario {path}: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"scenario {path} is not valid TOML: {exc}") from None
-    if seed is not None:
-        data["seed"] = seed
-    return parse_scenario(data, str(path))
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise ConfigError(f"scenario {path}: base must be a file name, found {base!r}")
+    return _merged(_read_scenario(path.parent / base, (*seen, path.resolve())), data)
+
+
+def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for name, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(name), dict):
+            out[name] = _merged(out[name], value)
+        else:
+            out[name] = value
+    return out
 
 
 def declare(bus: Bus, args: argparse.Namespace) -> Callable[[threading.Event], None]:

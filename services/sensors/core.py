@@ -15,6 +15,7 @@ Frames: ``world`` (the robot at the origin, looking along +x, z up), ``tof`` and
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,6 +59,8 @@ from services.sensors.scenario import COLOURS, ObjectSpec, PersonSpec, Scenario,
 Vector = NDArray[np.float64]
 Outputs = list[tuple[str, Message]]
 People = list[tuple["Actor", Frame, "Step | None"]]
+#: A stream of the world: name, period (seconds), what a frame at time t renders.
+Stream = tuple[str, float, Callable[[float], Outputs]]
 
 #: The gesture truth of the activities that are gestures.
 GESTURE_OF = {"point": "pointing", "wave": "waving", "call": "beckoning"}
@@ -194,7 +197,7 @@ def build_stage(scenario: Scenario) -> render.Stage:
                 v, f = render.box(np.array([0.05, 0.05, t.height - 0.03]), leg)
                 stage.add(v, f, render.Surface("table", (0.3, 0.2, 0.12)))
     for chair in scenario.chairs:
-        _add_chair(stage, chair.centre, chair.heading, chair.seat)
+        _add_chair(stage, chair.centre, np.radians(chair.heading), chair.seat)
     for spec in scenario.objects:
         v, f = _object_mesh(spec, object_base(scenario, spec))
         stage.add(v, f, render.Surface("object", COLOURS[spec.colour], object_id=spec.id))
@@ -368,6 +371,34 @@ class World:
     def stamp(self, t: float) -> float:
         return self.epoch + t
 
+    def streams(self) -> list[Stream]:
+        """The world's streams: name, period (seconds) and what a frame at ``t`` renders.
+
+        Frames of a stream fall on its grid ``k * period``; the live node and the data-set
+        generator walk the same grids, so both render the same frames.
+        """
+        s = self.scenario
+        return [
+            ("tof", 1.0 / s.tof.rate, self.tof),
+            ("camera", 1.0 / s.camera.rate, self.camera),
+            ("audio", s.audio.chunk, self.audio),
+            ("objects", 1.0, self.objects),
+        ]
+
+    def frames(
+        self, end: float, streams: Sequence[Stream] | None = None
+    ) -> Iterator[tuple[float, Outputs]]:
+        """Every frame of ``streams`` (default: :meth:`streams`) due before ``end``, in order."""
+        chosen = list(self.streams() if streams is None else streams)
+        index = [0] * len(chosen)
+        while True:
+            due = [k * period for k, (_, period, _) in zip(index, chosen, strict=True)]
+            i = int(np.argmin(due)) if due else 0
+            if not due or due[i] >= end:
+                return
+            index[i] += 1
+            yield due[i], chosen[i][2](due[i])
+
     def _rng(self, stream: int, t: float) -> np.random.Generator:
         return np.random.default_rng([self.scenario.seed, stream, round(t * 1e6)])
 
@@ -434,7 +465,7 @@ class World:
     def tof(self, t: float) -> Outputs:
         """The point cloud at ``t``, its calibration and the body and activity truth."""
         spec = self.scenario.tof
-        people, stage, all_poses = self._stage_at(t)
+        _, stage, _ = self._stage_at(t)
         depth = render.cast_depth(
             stage, self.tof_camera, spec.min_range, spec.max_range, spec.noise, self._rng(_TOF, t)
         )
@@ -450,23 +481,27 @@ class World:
             amplitude=Array.from_numpy(depth.amplitude),
         )
         out: Outputs = [("tof", cloud), ("tof/info", _info(self.tof_camera, "tof", stamp))]
-        support = _support(stage, depth.geometry)
+        return out + self.truth(t, _support(stage, depth.geometry))
+
+    def truth(self, t: float, support: dict[tuple[int, str], int] | None = None) -> Outputs:
+        """The body, activity and gesture truth of every person at ``t``.
+
+        ``support`` counts the time-of-flight points on each (person, part); without a
+        rendered cloud every part's support is 0.
+        """
+        people, _, all_poses = self._stage_at(t)
+        stamp = self.stamp(t)
+        out: Outputs = []
         for (actor, frame, step), poses in zip(people, all_poses, strict=True):
-            out.append(("truth/body", _body_truth(actor, frame, poses, support, stamp)))
-            out.append(
-                (
-                    "truth/activity",
-                    ActivityLabel(
-                        stamp=stamp,
-                        person=actor.spec.id,
-                        activity=frame.activity,
-                        phase=frame.phase,
-                        subject=actor.spec.name,
-                        sequence=self.scenario.name,
-                    ),
-                )
-            )
-            out.append(("truth/gesture", _gesture(actor, frame, step, poses, stamp)))
+            label = ActivityLabel(
+                stamp=stamp, person=actor.spec.id, activity=frame.activity, phase=frame.phase,
+                subject=actor.spec.name, sequence=self.scenario.name,
+            )  # fmt: skip
+            out += [
+                ("truth/body", _body_truth(actor, frame, poses, support or {}, stamp)),
+                ("truth/activity", label),
+                ("truth/gesture", _gesture(actor, frame, step, poses, stamp)),
+            ]
         return out
 
     def camera(self, t: float) -> Outputs:

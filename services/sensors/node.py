@@ -53,13 +53,7 @@ class SensorsNode:
         self.bus = bus
         self.world = world
         self.clock = clock
-        scenario = world.scenario
-        self.streams = [
-            Stream("tof", 1.0 / scenario.tof.rate, world.tof),
-            Stream("camera", 1.0 / scenario.camera.rate, world.camera),
-            Stream("audio", scenario.audio.chunk, world.audio),
-            Stream("objects", 1.0, world.objects),
-        ]
+        self.streams = [Stream(*stream) for stream in world.streams()]
         self.publishers: dict[str, Publisher] = {}
         self.start = clock()
         bus.subscribe(bus.own("camera", "command"), CameraCommand, self.on_command, stream=False)

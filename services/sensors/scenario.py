@@ -138,6 +138,8 @@ class TableSpec(_Strict):
 
 
 class ChairSpec(_Strict):
+    """A chair; ``heading`` (degrees) turns its front from +y (0) towards -x (90)."""
+
     centre: XY
     heading: float = 0.0
     seat: float = Field(default=0.45, gt=0.1, le=0.8)
