@@ -7,10 +7,12 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 RUN    := .run
 SYSTEM ?= deploy/system.toml
+DATA   ?= data
+SETS   ?=
 ARGS   ?=
 DETACH ?=
 
-.PHONY: install up down status test lint bench clean release-examples
+.PHONY: install up down status test lint bench data samples clean release-examples
 
 install: $(STAMP)
 
@@ -61,6 +63,15 @@ test: $(STAMP) lint
 bench: $(STAMP)
 	$(PY) -m pytest -m slow $(ARGS) || [ $$? -eq 5 ]  # 5: no slow test yet
 	$(PY) -m bench > bench/RESULTS.new && mv bench/RESULTS.new bench/RESULTS.md && cat bench/RESULTS.md
+
+# The data sets of the evaluations, rendered from seeds (a few GB; outside git).
+# `make data SETS=activity,tracking` builds only those; a sequence already built is kept.
+data: $(STAMP)
+	$(PY) -m services.sensors.datasets --out $(DATA) $(if $(SETS),--sets $(SETS))
+
+# The small recordings committed in recordings/ (the tests play them).
+samples: $(STAMP)
+	$(PY) -m services.sensors.datasets --samples recordings
 
 clean:
 	rm -rf $(VENV) $(RUN) .coverage .coverage.* htmlcov .mypy_cache .ruff_cache

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import datetime
 
-from bench import bus, codec, supervisor
+from bench import bus, codec, playback, supervisor
 from bench.report import machine
 
 
@@ -12,7 +12,7 @@ def main() -> None:
     print("# Benchmark results\n")
     print(f"Measured {datetime.date.today().isoformat()} on {machine()}.")
     print("Reproduce with `make bench`.\n")
-    for module in (codec, bus, supervisor):
+    for module in (codec, bus, playback, supervisor):
         print(module.run())
 
 

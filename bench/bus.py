@@ -39,7 +39,7 @@ class Rig:
     """A router and two client buses on a free port."""
 
     def __init__(self) -> None:
-        endpoint = f"tcp/127.0.0.1:{_free_port()}"
+        self.endpoint = endpoint = f"tcp/127.0.0.1:{_free_port()}"
         self.router = Bus(BusConfig(robot="bench", mode="router", listen=(endpoint,)), "router")
         client = BusConfig(robot="bench", mode="client", connect=(endpoint,))
         self.a = Bus(client, "sender")

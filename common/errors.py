@@ -54,3 +54,16 @@ class RemoteError(BusError):
         self.key = key
         self.code = code
         self.reason = reason
+
+
+class RecordingError(HriError):
+    """A recording file is not one we read, or is damaged from byte ``offset`` on.
+
+    Everything before ``offset`` is valid and can still be played.
+    """
+
+    def __init__(self, path: str, offset: int, reason: str) -> None:
+        super().__init__(f"{path}, at byte {offset}: {reason}")
+        self.path = path
+        self.offset = offset
+        self.reason = reason

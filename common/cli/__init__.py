@@ -353,9 +353,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, default=10.0, help="wait this long for a reply (s)")
     p.set_defaults(run=cmd_say)
 
-    from common.cli import snapshot  # after CliError and friends exist: it uses them
+    from common.cli import bag, snapshot  # after CliError and friends exist: they use them
 
     snapshot.add_parser(sub)
+    bag.add_parsers(sub)
     return parser
 
 

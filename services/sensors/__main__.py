@@ -12,10 +12,11 @@ from pathlib import Path
 from typing import Any
 
 from common.bus import Bus
-from common.errors import ConfigError
+from common.errors import ConfigError, RecordingError
+from common.recording import PlayOptions, Recording
 from common.service import run_service
 from services.sensors.core import World
-from services.sensors.node import SensorsNode
+from services.sensors.node import PlaybackNode, SensorsNode
 from services.sensors.scenario import Scenario, parse_scenario
 
 DEFAULT_SCENARIO = Path("deploy/scenarios/default.toml")
@@ -62,6 +63,15 @@ def _merged(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
 
 
 def declare(bus: Bus, args: argparse.Namespace) -> Callable[[threading.Event], None]:
+    if args.play is not None:
+        try:
+            recording = Recording(args.play)
+        except OSError as exc:
+            raise ConfigError(f"cannot read recording {args.play}: {exc.strerror}") from None
+        except RecordingError as exc:
+            raise ConfigError(str(exc)) from None
+        options = PlayOptions(rate=args.rate, loops=None if args.loop else 1, keys=tuple(args.keys))
+        return PlaybackNode(bus, recording, options).run
     scenario = load_scenario(args.scenario, args.seed)
     epoch = time.time() if args.epoch is None else args.epoch
     return SensorsNode(bus, World(scenario, epoch)).run
@@ -79,6 +89,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--epoch", type=float, help="stamp of world time 0, seconds (default: the wall clock)"
     )
+    play = parser.add_argument_group("playing a recording instead of the world")
+    play.add_argument("--play", type=Path, metavar="FILE", help="an hri recording (MCAP)")
+    play.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
+    play.add_argument("--loop", action="store_true", help="play it again and again")
+    play.add_argument(
+        "--keys", nargs="+", default=["sensors/**"], metavar="PATTERN",
+        help="keys to play, below the robot (default: sensors/**)",
+    )  # fmt: skip
     return run_service("sensors", declare, argv, parser=parser)
 
 

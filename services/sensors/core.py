@@ -15,6 +15,7 @@ Frames: ``world`` (the robot at the origin, looking along +x, z up), ``tof`` and
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
@@ -386,11 +387,11 @@ class World:
         ]
 
     def frames(
-        self, end: float, streams: Sequence[Stream] | None = None
+        self, end: float, streams: Sequence[Stream] | None = None, start: float = 0.0
     ) -> Iterator[tuple[float, Outputs]]:
-        """Every frame of ``streams`` (default: :meth:`streams`) due before ``end``, in order."""
+        """Every frame of ``streams`` (default: :meth:`streams`) due in [start, end), in order."""
         chosen = list(self.streams() if streams is None else streams)
-        index = [0] * len(chosen)
+        index = [math.ceil(start / period - 1e-9) for _, period, _ in chosen]
         while True:
             due = [k * period for k, (_, period, _) in zip(index, chosen, strict=True)]
             i = int(np.argmin(due)) if due else 0

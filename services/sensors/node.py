@@ -1,4 +1,4 @@
-"""The sensors node: the simulated world published at the sensors' rates.
+"""The sensors node: the simulated world published at the sensors' rates, or a recording.
 
 Each stream (time-of-flight camera, colour camera, audio, object truth) runs on its own
 grid of sensor times, ``k / rate`` seconds after the start, and a frame is published when
@@ -18,8 +18,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from common.bus import Bus, Publisher
+from common.errors import RecordingError
 from common.messages import Message
 from common.messages.sensors import CameraCommand
+from common.recording import PlayOptions, Recording, play
 from services.sensors.core import Outputs, World
 
 log = logging.getLogger(__name__)
@@ -96,3 +98,45 @@ class SensorsNode:
             wait = self.step()
             if wait > 0:
                 self.bus.spin_once(min(wait, 0.1))
+
+
+class PlaybackNode:
+    """Publishes the documents of a recording instead of the world, as they were recorded.
+
+    The bytes go out unchanged (stamps, sequence numbers and all), so what the services
+    downstream compute equals what they computed live.  When the recording ends (or
+    breaks: its valid part is played and the damage logged) the node stays up, idle, so
+    that the supervisor does not take the end for a crash.
+    """
+
+    def __init__(self, bus: Bus, recording: Recording, options: PlayOptions) -> None:
+        self.bus = bus
+        self.recording = recording
+        self.options = options
+        self.publishers: dict[str, Publisher | None] = {}  # None: a key we cannot publish
+        self.sent = 0
+
+    def publish(self, key: str, data: bytes) -> None:
+        if key not in self.publishers:
+            try:
+                full = self.bus.key(*key.split("/"))
+            except ValueError as exc:  # the recording is input from outside: skip, go on
+                log.warning("%s: skipping the documents on %r: %s", self.recording.path, key, exc)
+                self.publishers[key] = None
+                return
+            self.publishers[key] = self.bus.publisher(full, stream=True)
+        publisher = self.publishers[key]
+        if publisher is None:
+            return
+        publisher.put_bytes(data)
+        self.sent += 1
+
+    def run(self, stop: threading.Event) -> None:
+        try:
+            play(self.recording, self.options, self.publish, stop)
+        except RecordingError as exc:
+            log.error("%s (the %d documents before it were played)", exc, self.sent)
+        if not stop.is_set():
+            log.info("%s played: %d documents; idle until stopped", self.recording.path, self.sent)
+        while not stop.is_set():
+            self.bus.spin_once(0.5)

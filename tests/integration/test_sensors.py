@@ -16,6 +16,7 @@ from common.messages import encode
 from common.messages.error import Error
 from common.messages.sensors import CameraCommand, CameraInfo, Image, PointCloud
 from common.messages.truth import ActivityLabel
+from common.recording import Recording
 from tests.conftest import ROOT, System, spinning, wait_for
 
 SENSORS = '[[service]]\nname = "sensors"\nmodule = "services.sensors"\n'
@@ -125,3 +126,22 @@ def test_snapshot_writes_the_image_with_its_truth_and_the_cloud(sensors, tmp_pat
     assert len(cloud.points) > 0.9 * 160 * 124
     assert main([*bus_args, "snapshot", "sensors/tof", str(tmp_path / "tof.png")]) == 1
     assert "write a .ply file" in capsys.readouterr().err
+
+
+def test_a_recording_played_by_the_sensors_service_arrives_byte_for_byte(start_system):
+    sample = ROOT / "recordings" / "sample-default.mcap"
+    recorded = [(m.key, m.data) for m in Recording(sample)]
+    # it plays from its start, before this test can listen: loop, and find one whole play
+    system = start_system(SENSORS + f'args = ["--play", "{sample}", "--loop"]\n')
+    with system.client() as bus:
+        got = Collector()
+        bus.subscribe(bus.key("sensors", "**"), None, got, stream=False, capacity=2000, raw=True)
+        with spinning(bus):
+            wait_for(lambda: len(got.snapshot()) >= 3 * len(recorded), 60)
+    received = [(r.key.split("/", 2)[2], r.payload) for r in got.snapshot()]
+    assert {k for k, _ in received} == {k for k, _ in recorded}
+    for key in {k for k, _ in recorded}:
+        want = [d for k, d in recorded if k == key]
+        have = [d for k, d in received if k == key]
+        windows = (have[i : i + len(want)] for i in range(len(have) - len(want) + 1))
+        assert any(w == want for w in windows), f"{key}: no whole, in-order play received"
