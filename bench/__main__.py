@@ -1,10 +1,14 @@
-"""``python -m bench``: every benchmark, as markdown; ``make bench`` writes it to RESULTS.md."""
+"""``python -m bench``: every benchmark, as markdown; ``make bench`` writes it to RESULTS.md.
+
+The tables come from the runs; the notes that read them come from ``bench/NOTES.md``.
+"""
 
 from __future__ import annotations
 
 import datetime
+from pathlib import Path
 
-from bench import bus, codec, playback, supervisor
+from bench import bus, codec, playback, supervisor, world
 from bench.report import machine
 
 
@@ -12,8 +16,10 @@ def main() -> None:
     print("# Benchmark results\n")
     print(f"Measured {datetime.date.today().isoformat()} on {machine()}.")
     print("Reproduce with `make bench`.\n")
-    for module in (codec, bus, playback, supervisor):
+    for module in (codec, bus, playback, supervisor, world):
         print(module.run())
+    # What the figures mean is written by whoever read them last: bench/NOTES.md.
+    print((Path(__file__).parent / "NOTES.md").read_text())
 
 
 if __name__ == "__main__":
