@@ -412,6 +412,9 @@ class Bus:
         """Answer requests on ``key_expr``: ``handler(request)`` returns the reply message.
 
         With ``types`` of ``None`` the request has no body and the handler gets ``None``.
+        A handler refuses a valid document it cannot serve by raising
+        :class:`~common.errors.Rejected`: the asker gets the ``Error``, the service goes on.
+        Any other exception is a bug: the asker gets an ``internal`` error and it propagates.
         """
         sub = self._add(
             Subscription(key_expr, _type_tuple(types), handler, Channel(1024, ring=False), "query")
@@ -606,6 +609,10 @@ class Bus:
                 reply.seq = sub.replies
                 reply.source = self.service
                 query.reply(query.key_expr, encode(reply))
+            except Rejected as exc:  # the handler refuses what was asked (e.g. a bad XPath)
+                sub.rejected += 1
+                error = self.report(query_key, exc.code, exc.reason, payload)
+                query.reply_err(encode(error))
             except Exception as exc:
                 # A bug of ours: tell the asker at once, then let the service fail loudly.
                 error = self.report(query_key, "internal", f"{type(exc).__name__}: {exc}")

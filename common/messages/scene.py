@@ -2,7 +2,9 @@
 
 ``SceneObject`` is one stored object as a document of its own; ``SceneQuery`` asks for
 objects (an XPath over the stored documents, or a match on fields) and ``SceneObjects``
-answers it; ``SceneEvent`` tells that an object was inserted, updated or removed.
+answers it; ``SceneEvent`` tells that an object was inserted, updated or removed;
+``SceneWrite`` changes the store and ``SceneAck`` says it is committed; ``Convert`` and
+``Converted`` ask the modality converter (seed lines 8593–8647).
 """
 
 from __future__ import annotations
@@ -187,3 +189,137 @@ class SceneEvent(Message):
     kind: Literal["insert", "update", "remove"] = attr()
     object_id: str = attr()
     object: SceneObjectBody | None = element(default=None)
+
+
+@register
+class SceneWrite(Message):
+    """A change to the scene model.
+
+    Attributes
+    ----------
+    id : str
+        Comes back as the ``corr`` of the SceneAck.
+    op : {"insert", "update", "remove"}
+    object_id : str, optional
+        The object to update or remove.
+    object : SceneObjectBody, optional
+        For insert and update.  The scene model gives the id, created and updated stamps
+        of an insert; an update keeps the id and created stamp.
+    """
+
+    TAG: ClassVar[str] = "SceneWrite"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "scene"
+    MAX_BYTES: ClassVar[int] = 1024 * 1024
+
+    id: str = attr()
+    op: Literal["insert", "update", "remove"] = attr()
+    object_id: str | None = attr(default=None)
+    object: SceneObjectBody | None = element(default=None)
+
+    @model_validator(mode="after")
+    def _fields_of_op(self) -> SceneWrite:
+        if self.op in ("insert", "update") and self.object is None:
+            raise ValueError(f"a SceneWrite {self.op} needs an object")
+        if self.op in ("update", "remove") and self.object_id is None:
+            raise ValueError(f"a SceneWrite {self.op} needs an object_id")
+        if self.op == "remove" and self.object is not None:
+            raise ValueError("a SceneWrite remove takes no object")
+        return self
+
+
+@register
+class SceneAck(Answer):
+    """The outcome of a SceneWrite: ``committed`` only once it is on disk."""
+
+    TAG: ClassVar[str] = "SceneAck"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "scene"
+
+    outcome: Literal["committed", "not_found", "refused"] = attr()
+    object_id: str | None = attr(default=None)
+    reason: str | None = element(default=None)
+
+
+class HsiRange(XmlModel):
+    """Colours with hue from ``h_min`` up to ``h_max`` degrees (round through 360 when
+    ``h_min > h_max``: 330..20 is the reds), saturation and intensity in their ranges."""
+
+    h_min: float = attr()
+    h_max: float = attr()
+    s_min: float = attr()
+    s_max: float = attr()
+    i_min: float = attr()
+    i_max: float = attr()
+
+    def contains(self, hsi: Hsi) -> bool:
+        if self.h_min <= self.h_max:
+            hue = self.h_min <= hsi.h <= self.h_max
+        else:
+            hue = hsi.h >= self.h_min or hsi.h <= self.h_max
+        return hue and self.s_min <= hsi.s <= self.s_max and self.i_min <= hsi.i <= self.i_max
+
+
+@register
+class Convert(Message):
+    """Ask the modality converter, or teach it.
+
+    Attributes
+    ----------
+    id : str
+    predicate : str
+        The feature, e.g. ``colour`` or ``relation``.
+    symbolic : str, optional
+        The feature in words (``blue``, ``under``).
+    hsi : Hsi, optional
+        The feature as seen (a colour).
+    want : {"symbolic", "visual"}
+        The form the asking module needs.
+    learn : bool, optional
+        With both ``symbolic`` and ``hsi``: store that this colour has this name.
+    """
+
+    TAG: ClassVar[str] = "Convert"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "scene"
+
+    id: str = attr()
+    predicate: str = attr()
+    symbolic: str | None = attr(default=None)
+    want: Literal["symbolic", "visual"] = attr()
+    learn: bool | None = attr(default=None)
+    hsi: Hsi | None = element(default=None)
+
+    @model_validator(mode="after")
+    def _something_to_convert(self) -> Convert:
+        if self.symbolic is None and self.hsi is None:
+            raise ValueError("a Convert needs symbolic or hsi")
+        if self.learn and (self.symbolic is None or self.hsi is None):
+            raise ValueError("learning needs both symbolic and hsi")
+        return self
+
+
+@register
+class Converted(Answer):
+    """The converter's answer: the seed's three cases, or that it learned.
+
+    Attributes
+    ----------
+    outcome : {"found", "no_equivalent", "unknown", "learned"}
+    symbolic : str, optional
+        The feature in words (when words were wanted and found).
+    range : HsiRange, optional
+        The colours the word covers (when a colour's visual value was wanted).
+    rule : str, optional
+        The visual form of a relation, e.g. ``O1.z < O2.z``.
+    """
+
+    TAG: ClassVar[str] = "Converted"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "scene"
+
+    outcome: Literal["found", "no_equivalent", "unknown", "learned"] = attr()
+    predicate: str = attr()
+    symbolic: str | None = attr(default=None)
+    rule: str | None = attr(default=None)
+    range: HsiRange | None = element(default=None)

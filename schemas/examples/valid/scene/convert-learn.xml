@@ -1,0 +1,1 @@
+<scene:Convert xmlns:scene="urn:hri:scene:1" stamp="1797000100.5" seq="4" source="dialog" id="c-2" predicate="colour" symbolic="turquoise" want="symbolic" learn="true"><hsi h="175" s="0.7" i="0.55"/></scene:Convert>

@@ -1,0 +1,1 @@
+<scene:SceneAck xmlns:scene="urn:hri:scene:1" stamp="1797000100.51" seq="41" source="scene_model" corr="w-9" outcome="refused"><reason>an update must not change the type of cup-1 (cup) to ball</reason></scene:SceneAck>
