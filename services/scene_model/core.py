@@ -16,7 +16,7 @@ Pure: no SQLite, no XML parser, no clock; the store and the node around it do th
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -181,15 +181,17 @@ class ModalityConverter:
             symbolic=result.symbolic, range=result.range, rule=result.rule,
         )  # fmt: skip
 
-    def matches_colour(self, body: SceneObjectBody, colour: str) -> bool:
-        """Whether an object is of the named colour, in words or as seen."""
-        if body.symbolic.colour == colour:
-            return True
-        hsi = body.visual.hsi if body.visual is not None else None
-        if hsi is None:
-            return False
-        found = self.to_visual("colour", colour)
-        return found.range is not None and found.range.contains(hsi)
+    def colour_test(self, colour: str) -> Callable[[SceneObjectBody], bool]:
+        """A test of whether an object is of the named colour, in words or as seen."""
+        found = self.to_visual("colour", colour).range
+
+        def test(body: SceneObjectBody) -> bool:
+            if body.symbolic.colour == colour:
+                return True
+            hsi = body.visual.hsi if body.visual is not None else None
+            return hsi is not None and found is not None and found.contains(hsi)
+
+        return test
 
 
 # -- writes ---------------------------------------------------------------------------
@@ -235,15 +237,24 @@ def apply_write(
     return WriteResult("committed", stored.id, body)
 
 
-def matches(body: SceneObjectBody, match: Match, converter: ModalityConverter) -> bool:
-    """Whether an object fits every field a Match gives (a colour by word or by hue)."""
-    if match.type is not None and body.type != match.type:
-        return False
-    if match.owner is not None and (body.owner or "").lower() != match.owner.lower():
-        return False
-    if match.relation is not None and body.symbolic.relation != match.relation:
-        return False
-    return match.colour is None or converter.matches_colour(body, match.colour)
+def matcher(match: Match, converter: ModalityConverter) -> Callable[[SceneObjectBody], bool]:
+    """A test of whether an object fits every field a Match gives (a colour by word or hue).
+
+    The colour's range is looked up once, so the test is cheap to run over every object.
+    """
+    colour = converter.colour_test(match.colour) if match.colour is not None else None
+    owner = match.owner.lower() if match.owner is not None else None
+
+    def test(body: SceneObjectBody) -> bool:
+        if match.type is not None and body.type != match.type:
+            return False
+        if owner is not None and (body.owner or "").lower() != owner:
+            return False
+        if match.relation is not None and body.symbolic.relation != match.relation:
+            return False
+        return colour is None or colour(body)
+
+    return test
 
 
 # -- forgetting -----------------------------------------------------------------------

@@ -29,7 +29,7 @@ from services.scene_model.core import (
     ForgetPolicy,
     ModalityConverter,
     apply_write,
-    matches,
+    matcher,
     obsolete,
 )
 from services.scene_model.store import SceneStore
@@ -79,9 +79,8 @@ class SceneModelNode:
             match = message.match
             if match is None:  # the model requires one of the two
                 raise Rejected("invalid", "a SceneQuery has exactly one of xpath and match")
-            found = [
-                body for body in self.store.objects.values() if matches(body, match, self.converter)
-            ][:limit]
+            test = matcher(match, self.converter)
+            found = [body for body in self.store.objects.values() if test(body)][:limit]
         return SceneObjects(stamp=self.clock(), corr=message.id, objects=found)
 
     def on_write(self, message: Message | None) -> SceneAck:

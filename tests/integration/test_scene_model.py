@@ -9,6 +9,7 @@ import pytest
 
 from common.errors import RemoteError
 from common.messages import encode
+from common.messages.geometry import Vec3
 from common.messages.scene import (
     Convert,
     Converted,
@@ -27,11 +28,9 @@ from common.messages.system import SystemState
 from tests.conftest import spinning, wait_for
 
 
-def service(db) -> str:
-    return (
-        '[[service]]\nname = "scene_model"\nmodule = "services.scene_model"\n'
-        f'args = ["--db", "{db}"]\n'
-    )
+def service(db, *extra: str) -> str:
+    args = ", ".join(f'"{a}"' for a in ("--db", str(db), *extra))
+    return f'[[service]]\nname = "scene_model"\nmodule = "services.scene_model"\nargs = [{args}]\n'
 
 
 def cup(colour="blue", owner="Britta", kind="cup") -> SceneObjectBody:
@@ -189,3 +188,30 @@ def test_the_converter_answers_the_three_cases(scene):
     assert red.outcome == "found" and (red.range.h_min, red.range.h_max) == (330, 20)
     assert convert(symbolic="transparent", want="visual").outcome == "no_equivalent"
     assert convert(hsi=Hsi(h=175, s=0.7, i=0.55), want="symbolic").outcome == "unknown"
+
+
+def test_forgetting_drops_old_positions_as_a_process_of_its_own(start_system, tmp_path):
+    forget = ("--forget-every", "0.2", "--forget-position-after", "0.5")
+    system = start_system(service(tmp_path / "scene.sqlite", *forget))
+    bus = system.client()
+    wait_for(lambda: "scene_model" in bus.alive(), timeout=30)
+    events: list = []
+    bus.subscribe(
+        bus.key("scene_model", "event", "update"), SceneEvent, events.append, stream=False
+    )
+    seen = cup().model_copy(
+        update={"visual": Visual(frame="world", position=Vec3(x=2, y=0, z=0.8))}
+    )
+    with spinning(bus):
+        ack = ask(
+            bus,
+            "write",
+            SceneWrite(stamp=1, source="t", id="w", op="insert", object=seen),
+            SceneAck,
+        )
+        forgot = wait_for(lambda: [e for e in events if e.object_id == ack.object_id], timeout=10)[
+            0
+        ]
+    assert forgot.object.visual.position is None
+    assert forgot.object.symbolic.colour == "blue"  # what the user said stays
+    bus.close()

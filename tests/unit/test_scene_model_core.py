@@ -20,7 +20,7 @@ from services.scene_model.core import (
     ForgetPolicy,
     ModalityConverter,
     apply_write,
-    matches,
+    matcher,
     obsolete,
 )
 
@@ -106,11 +106,11 @@ class TestWrites:
 
     def test_match_by_colour_word_or_by_the_hue_seen(self):
         converter = ModalityConverter()
-        assert matches(cup("blue"), Match(colour="blue"), converter)
+        assert matcher(Match(colour="blue"), converter)(cup("blue"))
         seen_only = cup(None, Hsi(h=225.0, s=0.7, i=0.4))
-        assert matches(seen_only, Match(colour="blue", type="cup", owner="britta"), converter)
-        assert not matches(seen_only, Match(colour="red"), converter)
-        assert not matches(cup("blue"), Match(type="mug"), converter)
+        assert matcher(Match(colour="blue", type="cup", owner="britta"), converter)(seen_only)
+        assert not matcher(Match(colour="red"), converter)(seen_only)
+        assert not matcher(Match(type="mug"), converter)(cup("blue"))
 
 
 class TestForgetting:
