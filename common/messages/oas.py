@@ -19,6 +19,9 @@ NS = "urn:hri:oas:1"
 #: The states of the OAS finite state machine: Object Alertness (idle), Input Analysis,
 #: Object Detection, User Callback, Object Analysis, Visual Attention, Object Store.
 OasStateName = Literal["ObjAlert", "IA", "ObjDet", "UCB", "ObjAna", "VisAtt", "ObjStor"]
+#: How a request ended, or what a user callback asks: ``ambiguous`` (which one?),
+#: ``need_info`` (tell me more) and ``not_found`` (before the second search) are callbacks.
+OasOutcome = Literal["found", "not_found", "ambiguous", "need_info", "cancelled", "failed"]
 
 
 @register
@@ -54,7 +57,7 @@ class OasResult(Answer):
 
     Attributes
     ----------
-    outcome : {"found", "not_found", "ambiguous", "cancelled", "failed"}
+    outcome : {"found", "not_found", "ambiguous", "need_info", "cancelled", "failed"}
     object : str, optional
         Id of the object in the scene model.
     confidence : float, optional
@@ -72,7 +75,7 @@ class OasResult(Answer):
     PREFIX: ClassVar[str] = "oas"
     MAX_BYTES: ClassVar[int] = 1024 * 1024
 
-    outcome: Literal["found", "not_found", "ambiguous", "cancelled", "failed"] = attr()
+    outcome: OasOutcome = attr()
     object: str | None = attr(default=None)
     confidence: float | None = attr(default=None)
     position: Vec3 | None = element(default=None)
