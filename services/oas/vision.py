@@ -1,0 +1,196 @@
+"""What the OAS sees with: colour attention maps, template search, segmentation.
+
+The image operations of the Object Attention System (seed lines 7553–7795, 8400–8555):
+
+- :func:`hsi` converts BGR pixels to the HSI colour model the scene model stores;
+- :func:`attention_map` marks the pixels of a colour range (a word converted by the
+  modality converter, e.g. red = hue 330..20) and :func:`regions` cuts the map into
+  regions of interest, largest first (the seed's "attention maps" for unknown objects);
+- :func:`find_template` searches stored views of a known object by normalised
+  cross-correlation (the seed's NCC recogniser, in a region of interest);
+- :func:`segment` separates a many-coloured object from its background with GrabCut;
+- :func:`pointing_roi` is the box in front of the hand along the pointing direction.
+
+Pure functions of arrays: numpy and OpenCV, no bus.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from common.messages.scene import Hsi, HsiRange
+
+Image = NDArray[np.uint8]
+Mask = NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class Box:
+    """An image box, pixels: top-left (u, v), width and height."""
+
+    u: int
+    v: int
+    width: int
+    height: int
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        return (self.u + self.width / 2, self.v + self.height / 2)
+
+    def clipped(self, width: int, height: int) -> Box:
+        """The part of the box inside an image of this size (possibly empty)."""
+        u0, v0 = max(self.u, 0), max(self.v, 0)
+        u1, v1 = min(self.u + self.width, width), min(self.v + self.height, height)
+        return Box(u0, v0, max(u1 - u0, 0), max(v1 - v0, 0))
+
+    def crop(self, image: NDArray[np.generic]) -> NDArray[np.generic]:
+        return image[self.v : self.v + self.height, self.u : self.u + self.width]
+
+
+@dataclass(frozen=True)
+class Region:
+    """A connected region of an attention map."""
+
+    box: Box
+    area: int
+    centroid: tuple[float, float]
+
+
+def hsi(bgr: Image) -> NDArray[np.float64]:
+    """HSI of every pixel, ``(..., 3)``: hue in degrees [0, 360), saturation and
+    intensity in [0, 1] (intensity the mean of R, G, B; saturation 1 − min / mean)."""
+    rgb = bgr[..., ::-1].astype(np.float64) / 255.0
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    intensity = rgb.mean(axis=-1)
+    low = rgb.min(axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        saturation = np.where(intensity > 0, 1.0 - low / intensity, 0.0)
+        numerator = 0.5 * ((r - g) + (r - b))
+        denominator = np.sqrt((r - g) ** 2 + (r - b) * (g - b))
+        theta = np.degrees(
+            np.arccos(np.clip(numerator / np.where(denominator > 0, denominator, 1), -1, 1))
+        )
+    hue = np.where(b > g, 360.0 - theta, theta) % 360.0
+    return np.stack([hue, saturation, intensity], axis=-1)
+
+
+def attention_map(bgr: Image, colours: HsiRange, roi: Box | None = None) -> Mask:
+    """Pixels whose colour is in the range (inside ``roi`` when given), small specks removed."""
+    values = hsi(bgr)
+    h, s, i = values[..., 0], values[..., 1], values[..., 2]
+    if colours.h_min <= colours.h_max:
+        hue = (h >= colours.h_min) & (h <= colours.h_max)
+    else:
+        hue = (h >= colours.h_min) | (h <= colours.h_max)
+    mask = (
+        hue
+        & (s >= colours.s_min)
+        & (s <= colours.s_max)
+        & (i >= colours.i_min)
+        & (i <= colours.i_max)
+    )
+    if roi is not None:
+        inside = np.zeros_like(mask)
+        box = roi.clipped(mask.shape[1], mask.shape[0])
+        inside[box.v : box.v + box.height, box.u : box.u + box.width] = True
+        mask &= inside
+    opened = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, np.ones((2, 2), np.uint8))
+    return opened.astype(bool)
+
+
+def regions(mask: Mask, min_area: int = 12) -> list[Region]:
+    """The connected regions of a map of at least ``min_area`` pixels, largest first."""
+    count, _, stats, centroids = cv2.connectedComponentsWithStats(
+        mask.astype(np.uint8), connectivity=8
+    )
+    out = []
+    for k in range(1, count):
+        u, v, w, h, area = (int(x) for x in stats[k])
+        if area >= min_area:
+            out.append(
+                Region(Box(u, v, w, h), area, (float(centroids[k][0]), float(centroids[k][1])))
+            )
+    return sorted(out, key=lambda r: -r.area)
+
+
+def dominant_hsi(bgr: Image, mask: Mask) -> Hsi:
+    """The median colour of the masked pixels."""
+    values = hsi(bgr)[mask]
+    if len(values) == 0:
+        raise ValueError("the mask selects no pixel")
+    # the circular median of hue: rotate so the hues do not wrap around 0
+    mean_angle = np.degrees(
+        np.arctan2(np.sin(np.radians(values[:, 0])).mean(), np.cos(np.radians(values[:, 0])).mean())
+    )
+    hue = (np.median((values[:, 0] - mean_angle + 180.0) % 360.0) + mean_angle - 180.0) % 360.0
+    return Hsi(h=float(hue), s=float(np.median(values[:, 1])), i=float(np.median(values[:, 2])))
+
+
+@dataclass(frozen=True)
+class Match:
+    """Where a template was found, and how well (normalised cross-correlation in [-1, 1])."""
+
+    box: Box
+    score: float
+
+
+def find_template(
+    bgr: Image, template: Image, roi: Box | None = None, threshold: float = 0.8, most: int = 5
+) -> list[Match]:
+    """Places in ``roi`` where ``template`` matches with a score over ``threshold``, best first.
+
+    Normalised cross-correlation (zero-mean, ``TM_CCOEFF_NORMED``), so the match survives
+    a change of brightness; overlapping matches are suppressed, the best kept.
+    """
+    area = (roi or Box(0, 0, bgr.shape[1], bgr.shape[0])).clipped(bgr.shape[1], bgr.shape[0])
+    th, tw = template.shape[:2]
+    if area.width < tw or area.height < th:
+        return []
+    search = np.ascontiguousarray(area.crop(bgr))
+    scores = cv2.matchTemplate(search, template, cv2.TM_CCOEFF_NORMED)
+    out: list[Match] = []
+    scores = scores.copy()
+    while len(out) < most:
+        _, best, _, (x, y) = cv2.minMaxLoc(scores)
+        if best < threshold:
+            break
+        out.append(Match(Box(area.u + x, area.v + y, tw, th), float(best)))
+        # suppress the neighbourhood of the peak: one object, one match
+        scores[max(y - th // 2, 0) : y + th // 2 + 1, max(x - tw // 2, 0) : x + tw // 2 + 1] = -1.0
+    return out
+
+
+def segment(bgr: Image, box: Box, iterations: int = 4, seed: int = 0) -> Mask:
+    """The object inside ``box`` separated from its background by GrabCut."""
+    cv2.setRNGSeed(seed)  # GrabCut's Gaussian mixtures start from random samples
+    mask = np.zeros(bgr.shape[:2], np.uint8)
+    background = np.zeros((1, 65), np.float64)
+    foreground = np.zeros((1, 65), np.float64)
+    rect = (box.u, box.v, box.width, box.height)
+    cv2.grabCut(
+        np.ascontiguousarray(bgr),
+        mask,
+        rect,
+        background,
+        foreground,
+        iterations,
+        cv2.GC_INIT_WITH_RECT,
+    )
+    return (mask == cv2.GC_FGD) | (mask == cv2.GC_PR_FGD)
+
+
+def pointing_roi(hand: tuple[float, float], direction: tuple[float, float], reach: float,
+                 size: float) -> Box:  # fmt: skip
+    """The square region of interest ``reach`` pixels in front of the hand along the image
+    direction of the pointing ray, ``size`` pixels wide (seed: the context area)."""
+    d = np.asarray(direction, dtype=float)
+    norm = float(np.linalg.norm(d))
+    if norm == 0:
+        raise ValueError("the pointing direction is zero")
+    cu, cv = (float(x) for x in np.asarray(hand, dtype=float) + d / norm * reach)
+    half = size / 2
+    return Box(round(cu - half), round(cv - half), round(size), round(size))
