@@ -13,7 +13,7 @@ radial distance with noise that grows with range, and a reflected amplitude.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import open3d as o3d
@@ -99,9 +99,22 @@ def _noise_field(size: int, rng: np.random.Generator) -> NDArray[np.float32]:
     return pool[start : start + size]
 
 
+def linear(rgb: RGB) -> RGB:
+    """An sRGB colour (as authored, gamma 2.2) in linear light, where shading adds up."""
+    r, g, b = (float(c) ** 2.2 for c in rgb)
+    return (r, g, b)
+
+
+_EYES = linear((0.08, 0.06, 0.05))
+_MOUTH = linear((0.45, 0.12, 0.12))
+_SHOES = linear((0.05, 0.05, 0.05))
+
+
 @dataclass
 class Surface:
     """What a geometry in the ray-casting scene is, and how it looks.
+
+    Colours are given in sRGB, as authored; the stage keeps them in linear light.
 
     ``texture`` is an image laid on a plane: texel (row, col) = ((p − origin)·v_axis,
     (p − origin)·u_axis) × ``texels_per_metre``.  A body part carries its person, part
@@ -196,7 +209,15 @@ class Stage:
         if self._scene is not None:
             raise RuntimeError("the stage was cast at: make an extended() copy to add to it")
         self.meshes.append(to_tensor_mesh(vertices, triangles))
-        self.surfaces.append(surface)
+        texture = surface.texture
+        self.surfaces.append(
+            replace(
+                surface,
+                colour=linear(surface.colour),
+                texture=None if texture is None else np.power(texture, np.float32(2.2)),
+                looks={name: linear(rgb) for name, rgb in surface.looks.items()},
+            )
+        )
 
     def extended(self) -> Stage:
         """A copy sharing the meshes made so far (the static ones), to add a frame's people."""
@@ -275,8 +296,8 @@ def _paint_body(
         eyes = face & (np.abs(z - 0.6) < 0.05) & (np.abs(np.abs(around) - 0.45) < 0.16)
         mouth = face & (np.abs(z - 0.34) < 0.035) & (np.abs(around) < 0.35)
         brows = face & (np.abs(z - 0.69) < 0.02) & (np.abs(np.abs(around) - 0.45) < 0.22)
-        colour[eyes | brows] = (0.08, 0.06, 0.05)
-        colour[mouth] = (0.45, 0.12, 0.12)
+        colour[eyes | brows] = _EYES
+        colour[mouth] = _MOUTH
     elif part.startswith("lower_arm"):
         hand = local[:, 2] > length - surface.hand_length
         skin = hand
@@ -285,7 +306,7 @@ def _paint_body(
         colour[:] = looks["trousers"]
     elif part.startswith("lower_leg"):
         colour[:] = looks["trousers"]
-        colour[z > 0.92] = (0.05, 0.05, 0.05)  # shoes
+        colour[z > 0.92] = _SHOES
     return colour, skin, face
 
 
