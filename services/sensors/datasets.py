@@ -19,7 +19,7 @@ was made.  The sets follow the seed's protocols:
 
 Files go to ``<out>/<set>/<sequence>.mcap`` with an ``index.json`` per set naming each
 sequence, its labels and its scenario.  A sequence whose file exists with the same
-scenario is not rendered again.
+scenario, rendered by the same code, is not rendered again.
 """
 
 from __future__ import annotations
@@ -49,6 +49,14 @@ log = logging.getLogger("services.sensors.datasets")
 EPOCH = 1_800_000_000.0
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "deploy" / "scenarios"
+#: The code a recording's bytes depend on: a change to it renders the data sets again.
+_RENDERER = hashlib.sha256(
+    b"".join(
+        (ROOT / name).read_bytes()
+        for name in ("common/body.py", *(f"services/sensors/{m}.py" for m in
+                     ("audio", "core", "motions", "render", "scenario")))
+    )
+).hexdigest()  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -61,7 +69,8 @@ class Sequence:
     labels: dict[str, Any] = field(default_factory=dict)
 
     def digest(self) -> str:
-        text = json.dumps([self.scenario, self.streams], sort_keys=True)
+        """Changes with the scenario, the streams and the code that renders them."""
+        text = json.dumps([self.scenario, self.streams, _RENDERER], sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
