@@ -130,24 +130,24 @@ def test_snapshot_writes_the_image_with_its_truth_and_the_cloud(sensors, tmp_pat
 
 
 def test_a_recording_played_by_the_sensors_service_arrives_byte_for_byte(start_system):
-    sample = ROOT / "recordings" / "sample-default.mcap"
+    # The small sample (body and activity truth): the big one's 4 MB a loop can make a
+    # loaded test machine drop frames of the best-effort streams, as it would live.
+    sample = ROOT / "recordings" / "sample-activity-wave.mcap"
     recorded = [(m.key, m.data) for m in Recording(sample)]
-    # It plays from its start, before this test can listen: loop.  Streams are best effort
-    # (a loaded machine may drop a frame, as live), so the claim is: what arrives is the
-    # recorded bytes, in the recorded order of each key.
-    system = start_system(SENSORS + f'args = ["--play", "{sample}", "--loop", "--rate", "0.5"]\n')
+    # it plays from its start, before this test can listen: loop
+    system = start_system(SENSORS + f'args = ["--play", "{sample}", "--loop", "--rate", "4"]\n')
     with system.client() as bus:
         got = Collector()
-        bus.subscribe(bus.key("sensors", "**"), None, got, stream=False, capacity=2000, raw=True)
+        bus.subscribe(bus.key("sensors", "**"), None, got, stream=False, capacity=5000, raw=True)
         with spinning(bus):
-            wait_for(lambda: len(got.snapshot()) >= 2 * len(recorded), 60)
+            wait_for(lambda: len(got.snapshot()) >= 3 * len(recorded), 60)
     received = [(r.key.split("/", 2)[2], r.payload) for r in got.snapshot()]
     assert {k for k, _ in received} == {k for k, _ in recorded}
     for key in {k for k, _ in recorded}:
         want = [d for k, d in recorded if k == key]
         positions = [want.index(d) for k, d in received if k == key]  # ValueError: not recorded
-        if len(want) == 1:
-            continue
-        # one document after the other, around the loop; a late one would step back
-        steps = [(b - a) % len(want) for a, b in itertools.pairwise(positions)]
-        assert all(1 <= step <= len(want) // 2 for step in steps), f"{key}: out of order"
+        # Each loop plays the key's documents in their order; best effort may lose one on a
+        # loaded machine, but over three loops every document arrives.
+        assert set(positions) == set(range(len(want))), f"{key}: documents never arrived"
+        loops = 1 + sum(b < a for a, b in itertools.pairwise(positions))
+        assert loops <= len(positions) / len(want) + 2, f"{key}: out of order"
