@@ -28,8 +28,8 @@ log = logging.getLogger(__name__)
 
 
 @dataclass
-class Stream:
-    """One sensor's grid of frame times and what it renders at each."""
+class FrameGrid:
+    """One stream's grid of frame times ``index * period``, and what it renders at each."""
 
     name: str
     period: float
@@ -55,7 +55,7 @@ class SensorsNode:
         self.bus = bus
         self.world = world
         self.clock = clock
-        self.streams = [Stream(*stream) for stream in world.streams()]
+        self.streams = [FrameGrid(*stream) for stream in world.streams()]
         self.publishers: dict[str, Publisher] = {}
         self.start = clock()
         bus.subscribe(bus.own("camera", "command"), CameraCommand, self.on_command, stream=False)
