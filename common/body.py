@@ -380,7 +380,6 @@ def _joints() -> tuple[JointSpec, ...]:
 
 JOINTS: tuple[JointSpec, ...] = _joints()
 JOINT_BY_NAME: MappingProxyType[str, JointSpec] = MappingProxyType({j.name: j for j in JOINTS})
-JOINT_OF_CHILD: MappingProxyType[str, JointSpec] = MappingProxyType({j.child: j for j in JOINTS})
 
 # Flexion sense per joint: +1 turns the distal end forward (shoulder, elbow, hip),
 # -1 backward (knee); the neck's local y points forward, so its nod is a negative turn.

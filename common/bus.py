@@ -45,7 +45,8 @@ DEPLOY_DIR = Path(__file__).resolve().parents[1] / "deploy"
 Mode = Literal["client", "peer", "router"]
 MODES = ("client", "peer", "router")
 
-_PART = re.compile(r"[A-Za-z0-9_.\-]+")
+#: What one part of a key may hold (between slashes, wildcards aside).
+KEY_PART = re.compile(r"[A-Za-z0-9_.\-]+")
 _ENDPOINT = re.compile(r"(tcp|udp|tls|quic|unixsock-stream|ws)/\S+")
 _EXCERPT_BYTES = 120
 
@@ -60,8 +61,8 @@ def key(robot: str, *parts: str) -> str:
     'hri/biron/dialog/utterance'
     """
     for part in (robot, *parts):
-        if part not in ("*", "**") and not _PART.fullmatch(part):
-            raise ValueError(f"key part {part!r} must match {_PART.pattern} (or be * or **)")
+        if part not in ("*", "**") and not KEY_PART.fullmatch(part):
+            raise ValueError(f"key part {part!r} must match {KEY_PART.pattern} (or be * or **)")
     return "/".join(("hri", robot, *parts))
 
 
@@ -93,8 +94,8 @@ class BusConfig:
     config_file: Path | None = None
 
     def __post_init__(self) -> None:
-        if not _PART.fullmatch(self.robot):
-            raise ConfigError(f"robot: {self.robot!r} must match {_PART.pattern}")
+        if not KEY_PART.fullmatch(self.robot):
+            raise ConfigError(f"robot: {self.robot!r} must match {KEY_PART.pattern}")
         if self.mode is not None and self.mode not in MODES:
             raise ConfigError(f"mode: expected one of {', '.join(MODES)}, found {self.mode!r}")
         for name in ("connect", "listen"):
@@ -337,8 +338,8 @@ class Bus:
     def __init__(
         self, config: BusConfig, service: str, *, clock: Callable[[], float] = time.time
     ) -> None:
-        if not _PART.fullmatch(service):
-            raise ConfigError(f"service name {service!r} must match {_PART.pattern}")
+        if not KEY_PART.fullmatch(service):
+            raise ConfigError(f"service name {service!r} must match {KEY_PART.pattern}")
         self.config = config
         self.robot = config.robot
         self.service = service

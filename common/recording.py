@@ -46,6 +46,7 @@ from mcap.records import Message as McapMessage
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
+from common.bus import KEY_PART
 from common.errors import ConfigError, RecordingError, Rejected
 from common.messages import Message, decode, type_of
 from common.messages.system import SystemState
@@ -76,8 +77,8 @@ SETTLE = 0.0003
 STOP_POLL = 0.05
 
 _MAGIC = b"\x89MCAP0\r\n"
-# The key parts common.bus.key accepts, without its wildcards.
-_PART = r"[A-Za-z0-9_.\-]+"
+# A key below the robot: parts that common.bus.key accepts, without its wildcards.
+_PART = KEY_PART.pattern
 _KEY = re.compile(rf"{_PART}(?:/{_PART})*")
 # A Zenoh key-expression pattern: chunks that are *, ** or text with $* wildcards.
 _CHUNK = r"(?:\*\*?|(?:[A-Za-z0-9_.\-]|\$\*)+)"
@@ -194,7 +195,14 @@ class Recorder:
                 now, now, SYSTEM_STATE_ATTACHMENT, "application/xml", system_state
             )
 
-    def write(self, key_expr: str, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
+    def write(
+        self,
+        key_expr: str,
+        data: bytes,
+        log_time_ns: int,
+        publish_time_ns: int,
+        kind: type[Message] | None = None,
+    ) -> None:
         """Append one document, unchanged.
 
         Parameters
@@ -207,6 +215,9 @@ class Recorder:
             When it was received, ns since the Unix epoch.
         publish_time_ns : int
             Its ``stamp``, ns.
+        kind : message type, optional
+            The document's type when the caller has decoded it already (a subscriber, a
+            generator of documents); otherwise the document is parsed to find it.
 
         Raises
         ------
@@ -216,7 +227,7 @@ class Recorder:
             The key is not a key of this robot.
         """
         key_below = relative_key(self.robot, key_expr)
-        kind = _message_type(data)
+        kind = kind or _message_type(data)
         channel = self._channels.get((key_below, kind))
         if channel is None:
             channel = self._add_channel(key_below, kind, log_time_ns)

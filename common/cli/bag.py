@@ -154,7 +154,9 @@ def _record(
                 refused[received.key] += 1
                 return
             stamp_ns = round(received.message.stamp * 1e9)
-            recorder.write(received.key, received.payload, time.time_ns(), stamp_ns)
+            recorder.write(
+                received.key, received.payload, time.time_ns(), stamp_ns, type(received.message)
+            )
             if args.count and recorder.counts.total() >= args.count:
                 stop.set()
 

@@ -141,19 +141,13 @@ def _cancelled(machine: Machine, episode: Episode, data: dict[str, object]) -> O
     return _result(machine, episode, "cancelled")
 
 
-def _fewer_than(limit: int, counter: str) -> Callable[[Episode], bool]:
+def _count(counter: str, limit: int, *, reached: bool) -> Callable[[Episode], bool]:
+    """The guard ``counter ≥ limit`` (``reached``) or ``counter < limit``, named so."""
+
     def guard(episode: Episode) -> bool:
-        return int(getattr(episode, counter)) < limit
+        return (int(getattr(episode, counter)) >= limit) == reached
 
-    guard.__name__ = f"{counter} < {limit}"
-    return guard
-
-
-def _at_least(limit: int, counter: str) -> Callable[[Episode], bool]:
-    def guard(episode: Episode) -> bool:
-        return int(getattr(episode, counter)) >= limit
-
-    guard.__name__ = f"{counter} ≥ {limit}"
+    guard.__name__ = f"{counter} {'≥' if reached else '<'} {limit}"
     return guard
 
 
@@ -166,10 +160,10 @@ def _on_path(path: str) -> Callable[[Episode], bool]:
 
 
 S, T = State, Trigger
-_retry = _fewer_than(MAX_REITERATIONS, "reiterations")
-_tried = _at_least(MAX_REITERATIONS, "reiterations")
-_first = _fewer_than(MAX_SEARCHES - 1, "searches")
-_last = _at_least(MAX_SEARCHES - 1, "searches")
+_retry = _count("reiterations", MAX_REITERATIONS, reached=False)
+_tried = _count("reiterations", MAX_REITERATIONS, reached=True)
+_first = _count("searches", MAX_SEARCHES - 1, reached=False)
+_last = _count("searches", MAX_SEARCHES - 1, reached=True)
 
 #: The machine of the seed's Fig. 5, one row per arrow (ABORT rows per state at the end).
 TRANSITIONS: tuple[Transition, ...] = (
@@ -215,9 +209,6 @@ class Machine:
     episode: Episode | None = None
     now: float = 0.0
     table: tuple[Transition, ...] = field(default=TRANSITIONS, repr=False)
-
-    def accepts(self, trigger: Trigger) -> bool:
-        return any(self._rows(trigger))
 
     def _rows(self, trigger: Trigger) -> list[Transition]:
         return [t for t in self.table if t.trigger is trigger and t.source is self.state]

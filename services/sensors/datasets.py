@@ -365,7 +365,7 @@ def render(
                 message.seq = seq[topic] = seq.get(topic, 0) + 1
                 message.source = "sensors"
                 when = round((EPOCH + t) * 1e9)
-                recorder.write(f"sensors/{topic}", encode(message), when, when)
+                recorder.write(f"sensors/{topic}", encode(message), when, when, type(message))
     partial.replace(path)
     return seq
 
