@@ -30,11 +30,19 @@ class OasRequest(Message):
 
     Attributes
     ----------
-    kind : {"attend", "learn", "detect", "cancel"}
+    kind : {"attend", "learn", "detect", "describe", "cancel"}
+        ``describe`` and ``cancel`` continue the request ``episode``: what the user told
+        more (an answer to a callback), or that they give up.
     cue : {"gesture", "none"}, optional
         ``gesture`` when the words ("this", "that") announce a pointing gesture.
     object_type, colour : str, optional
         What the user said of the object, e.g. ``cup``, ``blue``.
+    owner : str, optional
+        Whose the object is, e.g. ``Britta``.
+    relation : str, optional
+        ``left of`` or ``right of``: which of several candidates ("the left one").
+    episode : str, optional
+        The id of the request a ``describe`` or ``cancel`` continues.
     description : str, optional
         The user's words, e.g. "this is my blue cup".
     """
@@ -44,10 +52,13 @@ class OasRequest(Message):
     PREFIX: ClassVar[str] = "oas"
 
     id: str = attr()
-    kind: Literal["attend", "learn", "detect", "cancel"] = attr()
+    kind: Literal["attend", "learn", "detect", "describe", "cancel"] = attr()
     cue: Literal["gesture", "none"] | None = attr(default=None)
     object_type: str | None = attr(default=None)
     colour: str | None = attr(default=None)
+    owner: str | None = attr(default=None)
+    relation: str | None = attr(default=None)
+    episode: str | None = attr(default=None)
     description: str | None = element(default=None)
 
 
@@ -68,6 +79,8 @@ class OasResult(Answer):
         The object's image patch, uint8 ``(H, W, 3)`` (bgr8).
     reason : str, optional
         Why it was not found, or what is ambiguous.
+    callback : bool, optional
+        True when the OAS waits in its User Callback state for the user's answer.
     """
 
     TAG: ClassVar[str] = "OasResult"
@@ -78,6 +91,7 @@ class OasResult(Answer):
     outcome: OasOutcome = attr()
     object: str | None = attr(default=None)
     confidence: float | None = attr(default=None)
+    callback: bool | None = attr(default=None)
     position: Vec3 | None = element(default=None)
     view: Array | None = element(default=None)
     reason: str | None = element(default=None)

@@ -22,11 +22,13 @@ NS = "urn:hri:scene:1"
 
 
 class Symbolic(XmlModel):
-    """What the user told about the object, in words (e.g. ``blue``, "on the table")."""
+    """What the user told about the object, in words (e.g. ``blue``, "on the table",
+    "favourite")."""
 
     colour: str | None = attr(default=None)
     relation: str | None = attr(default=None)
     shape: str | None = attr(default=None)
+    description: str | None = attr(default=None)
 
 
 class Hsi(XmlModel):

@@ -25,6 +25,7 @@ from enum import StrEnum
 
 from common.errors import HriError
 from common.messages import Message
+from common.messages.geometry import Vec3
 from common.messages.oas import OasOutcome, OasRequest, OasResult, OasState, OasStateName
 
 #: The most user callbacks around one search (the seed's "at most two times").
@@ -90,10 +91,17 @@ class Transition:
 
 
 def _result(
-    machine: Machine, episode: Episode, outcome: OasOutcome, reason: str | None = None
+    machine: Machine,
+    episode: Episode,
+    outcome: OasOutcome,
+    reason: str | None = None,
+    *,
+    callback: bool | None = None,
+    position: object = None,
 ) -> Outputs:
     result = OasResult(stamp=machine.now, corr=episode.request.id, outcome=outcome,
-                       object=episode.found, reason=reason)  # fmt: skip
+                       object=episode.found, reason=reason, callback=callback,
+                       position=position if isinstance(position, Vec3) else None)  # fmt: skip
     return [("result", result)]
 
 
@@ -103,7 +111,8 @@ def _nothing(machine: Machine, episode: Episode, data: dict[str, object]) -> Out
 
 def _ask_ambiguous(machine: Machine, episode: Episode, data: dict[str, object]) -> Outputs:
     episode.reiterations += 1
-    return _result(machine, episode, "ambiguous", str(data.get("reason", "several objects fit")))
+    reason = str(data.get("reason", "several objects fit"))
+    return _result(machine, episode, "ambiguous", reason, callback=True)
 
 
 def _to_attention(machine: Machine, episode: Episode, data: dict[str, object]) -> Outputs:
@@ -112,12 +121,14 @@ def _to_attention(machine: Machine, episode: Episode, data: dict[str, object]) -
 
 
 def _ask_more(machine: Machine, episode: Episode, data: dict[str, object]) -> Outputs:
-    return _result(machine, episode, "need_info", str(data.get("reason", "tell me more about it")))
+    reason = str(data.get("reason", "tell me more about it"))
+    return _result(machine, episode, "need_info", reason, callback=True)
 
 
 def _search_failed(machine: Machine, episode: Episode, data: dict[str, object]) -> Outputs:
     episode.searches += 1
-    return _result(machine, episode, "not_found", "I cannot see it; can you describe it?")
+    reason = "I cannot see it; can you describe it?"
+    return _result(machine, episode, "not_found", reason, callback=True)
 
 
 def _give_up(machine: Machine, episode: Episode, data: dict[str, object]) -> Outputs:
@@ -134,7 +145,7 @@ def _note(machine: Machine, episode: Episode, data: dict[str, object]) -> Output
 
 def _confirm(machine: Machine, episode: Episode, data: dict[str, object]) -> Outputs:
     _note(machine, episode, data)
-    return _result(machine, episode, "found")
+    return _result(machine, episode, "found", position=data.get("position"))
 
 
 def _cancelled(machine: Machine, episode: Episode, data: dict[str, object]) -> Outputs:
@@ -217,7 +228,8 @@ class Machine:
         """Take the transition ``trigger`` allows now; returns the documents to send.
 
         ``data`` carries what the trigger brings: ``request`` (an OasRequest) for
-        REQUEST, ``object`` (an id) for FOUND and STORED, ``reason`` for callbacks.
+        REQUEST, ``object`` (an id) for FOUND and STORED, ``position`` (a Vec3) for
+        STORED, ``reason`` for callbacks.
 
         Raises
         ------

@@ -200,7 +200,7 @@ def position_of(
     box: Box,
     camera_pose: NDArray[np.float64],
     intrinsics: tuple[float, float, float, float],
-    cloud: NDArray[np.float32],
+    cloud: NDArray[np.floating],
     cloud_pose: NDArray[np.float64],
 ) -> NDArray[np.float64] | None:
     """Where the object in ``box`` of the colour image is, world frame, metres.

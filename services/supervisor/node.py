@@ -9,6 +9,11 @@ and carries out the actions it returns.  ``SystemState`` is published on
 ``hri/<robot>/supervisor/state`` on every change (and periodically), each
 changed ``ServiceStatus`` on ``hri/<robot>/supervisor/service/<name>``, and
 the current state answers queries on ``hri/<robot>/supervisor/state``.
+
+It also mediates between the deliberative and the reactive layer
+(:mod:`~services.supervisor.mediation`): the dialog's commands arrive on
+``supervisor/command`` and go on to ``oas/request`` when the system can serve
+them; the OAS's results come back to the dialog on ``supervisor/result``.
 """
 
 from __future__ import annotations
@@ -26,10 +31,13 @@ from pathlib import Path
 
 from common.bus import Bus, BusConfig, Publisher
 from common.messages import Message
+from common.messages.oas import OasRequest, OasResult, OasState
+from common.messages.perception import Face, Hand
 from common.messages.system import ServiceEntry, ServiceStatus, SystemState
 from common.service import SUPERVISOR_PID_ENV
 from services.supervisor.config import ServiceSpec, SystemConfig, loopback_of
 from services.supervisor.core import Action, Changed, Kill, Record, Spawn, Supervision, Terminate
+from services.supervisor.mediation import Mediation, Outputs
 
 log = logging.getLogger(__name__)
 
@@ -66,8 +74,9 @@ class SupervisorNode:
         self.bus.queryable(self.bus.own("state"), None, self._answer_state)
         self.bus.watch_alive(self._on_token)
         self.bus.every(system.supervisor.state_period, self._publish_state)
-        self.bus.declare_alive()
         self._status_out: dict[str, Publisher] = {}
+        self._mediate()
+        self.bus.declare_alive()
 
     # -- running --
 
@@ -106,7 +115,38 @@ class SupervisorNode:
             self._apply(self.supervision.exited(name, code, time.time()))
 
     def _on_token(self, name: str, alive: bool) -> None:
+        self._send(self.mediation.token(name, alive))
         self._apply(self.supervision.token(name, alive, time.time()))
+
+    # -- mediation between dialog and the OAS --
+
+    def _mediate(self) -> None:
+        self.mediation = Mediation()
+        self._routes = {
+            "oas": self.bus.publisher(self.bus.key("oas", "request"), stream=False),
+            "dialog": self.bus.publisher(self.bus.own("result"), stream=False),
+        }
+        self.bus.subscribe(self.bus.own("command"), OasRequest, self._on_command, stream=False)
+        self.bus.subscribe(self.bus.key("oas", "result"), OasResult, self._on_result, stream=False)
+        self.bus.subscribe(
+            self.bus.key("oas", "state"), OasState, self.mediation.state, stream=False
+        )
+        for topic, kind in (("faces", Face), ("hands", Hand)):
+            self.bus.subscribe(self.bus.key("perception", topic), kind, self._on_seen, stream=True)
+
+    def _on_command(self, request: OasRequest) -> None:
+        self._send(self.mediation.command(request, time.time()))
+
+    def _on_result(self, result: OasResult) -> None:
+        self._send(self.mediation.result(result))
+
+    def _on_seen(self, seen: Face | Hand) -> None:
+        if seen.faces if isinstance(seen, Face) else seen.hands:
+            self.mediation.person(time.time())
+
+    def _send(self, outputs: Outputs) -> None:
+        for route, message in outputs:
+            self._routes[route].put(message)
 
     # -- actions --
 

@@ -1,0 +1,205 @@
+"""Where the OAS looks and which candidate it takes (seed lines 7620–7745).
+
+The geometry of one search, between the gesture, the cameras and the image operations of
+:mod:`services.oas.vision`:
+
+- :class:`View` is one look: the colour image, where the camera was, and the
+  time-of-flight points in the world frame;
+- :func:`pointed_at` follows the pointing ray to the first surface the points show, the
+  place the user refers to; :func:`look_at` turns the camera towards it and
+  :func:`roi_around` is the region of interest there;
+- :func:`measure` gives a candidate its position and physical size from the points, and
+  :func:`plausible` keeps the candidates that can be an object on a table;
+- :func:`choose` narrows several candidates by the pointing ray and by a relation the
+  user gave ("the left one").
+
+Pure functions of arrays.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from services.oas.vision import Box, Image, position_of
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class View:
+    """One look of the OAS.
+
+    Attributes
+    ----------
+    image : ndarray
+        The colour image, uint8 ``(H, W, 3)`` BGR.
+    pose : ndarray
+        ``(4, 4)`` optical frame of the colour camera → world.
+    intrinsics : tuple
+        fx, fy, cx, cy in pixels.
+    points : ndarray
+        Time-of-flight points in the world frame, ``(N, 3)`` metres.
+    pan, tilt : float
+        The head's angles when the image was taken, radians.
+    """
+
+    image: Image
+    pose: Vector
+    intrinsics: tuple[float, float, float, float]
+    points: NDArray[np.float64]
+    pan: float = 0.0
+    tilt: float = 0.0
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """Width and height of the image, pixels."""
+        return self.image.shape[1], self.image.shape[0]
+
+    def project(self, point: Vector) -> tuple[float, float, float]:
+        """Pixel u, v of a world point and its depth along the optical axis (metres)."""
+        to_camera = np.linalg.inv(self.pose)
+        local = to_camera[:3, :3] @ np.asarray(point, float) + to_camera[:3, 3]
+        fx, fy, cx, cy = self.intrinsics
+        z = float(local[2])
+        if z <= 1e-6:
+            return float("nan"), float("nan"), z
+        return fx * local[0] / z + cx, fy * local[1] / z + cy, z
+
+    def sees(self, point: Vector, margin: float = 0.0) -> bool:
+        """The point is in front of the camera and inside the image (less ``margin`` of it)."""
+        u, v, z = self.project(point)
+        width, height = self.size
+        mu, mv = margin * width, margin * height
+        return z > 0 and mu <= u < width - mu and mv <= v < height - mv
+
+
+@dataclass(frozen=True)
+class Pointing:
+    """A pointing ray in the world frame: the hand and the unit direction it points in."""
+
+    origin: Vector
+    direction: Vector
+
+    def angle_to(self, point: Vector) -> float:
+        """Angle between the ray and the way from the hand to ``point``, radians."""
+        way = np.asarray(point, float) - self.origin
+        norm = float(np.linalg.norm(way))
+        if norm == 0:
+            return float(np.pi)
+        return float(np.arccos(np.clip(way @ self.direction / norm, -1.0, 1.0)))
+
+
+def pointed_at(
+    pointing: Pointing,
+    points: NDArray[np.float64],
+    *,
+    spread: float = np.radians(8.0),
+    near: float = 0.2,
+    far: float = 3.0,
+    min_points: int = 4,
+) -> Vector | None:
+    """The first surface along the pointing ray: where the user refers to.
+
+    The points inside a cone of half-angle ``spread`` around the ray, between ``near``
+    (past the hand and arm) and ``far`` metres from the hand, are what the ray meets; the
+    median of the nearest of them (within 10 cm of the nearest) is the place.  ``None``
+    when fewer than ``min_points`` lie in the cone.
+    """
+    way = points - pointing.origin
+    along = way @ pointing.direction
+    ahead = (along > near) & (along < far)
+    if not ahead.any():
+        return None
+    way, along, cand = way[ahead], along[ahead], points[ahead]
+    off = np.linalg.norm(way - np.outer(along, pointing.direction), axis=1)
+    inside = off <= np.tan(spread) * along
+    if int(inside.sum()) < min_points:
+        return None
+    along, cand = along[inside], cand[inside]
+    first = along <= along.min() + 0.10
+    return np.asarray(np.median(cand[first], axis=0), dtype=np.float64)
+
+
+def look_at(camera_position: Vector, target: Vector) -> tuple[float, float]:
+    """Pan (left +) and tilt (up +) that put ``target`` on the optical axis, radians."""
+    d = np.asarray(target, float) - np.asarray(camera_position, float)
+    return float(np.arctan2(d[1], d[0])), float(np.arctan2(d[2], np.hypot(d[0], d[1])))
+
+
+def roi_around(view: View, target: Vector, size: float = 0.5) -> Box | None:
+    """The square region of interest ``size`` metres wide around ``target`` in the image,
+    clipped to it; ``None`` when the camera does not see the target."""
+    u, v, z = view.project(target)
+    if not view.sees(target):
+        return None
+    half = view.intrinsics[0] * size / z / 2
+    box = Box(round(u - half), round(v - half), round(2 * half), round(2 * half))
+    return box.clipped(*view.size)
+
+
+@dataclass(frozen=True)
+class Measured:
+    """A candidate's place in the world: centre and width, height (metres)."""
+
+    position: Vector
+    width: float
+    height: float
+
+
+def measure(view: View, box: Box) -> Measured | None:
+    """The world position of what ``box`` shows and its size at that depth."""
+    position = position_of(box, view.pose, view.intrinsics, view.points, np.eye(4))
+    if position is None:
+        return None
+    _, _, z = view.project(position)
+    fx, fy = view.intrinsics[0], view.intrinsics[1]
+    return Measured(position, box.width * z / fx, box.height * z / fy)
+
+
+def plausible(
+    measured: Measured | None,
+    camera_position: Vector,
+    *,
+    size: tuple[float, float] = (0.03, 0.45),
+    reach: float = 3.5,
+) -> bool:
+    """A candidate that can be an object on a table: between ``size`` metres wide and
+    high, at most ``reach`` metres from the robot (not a poster on the far wall, not a
+    person's trousers)."""
+    if measured is None:
+        return False
+    small, large = size
+    distance = float(np.linalg.norm(measured.position[:2] - np.asarray(camera_position)[:2]))
+    return (
+        small <= measured.width <= large and small <= measured.height <= large and distance <= reach
+    )
+
+
+def choose(
+    positions: list[Vector],
+    view: View,
+    *,
+    relation: str | None = None,
+    pointing: Pointing | None = None,
+    context: float = np.radians(20.0),
+) -> list[int]:
+    """The candidates that remain after the user's cues, by index into ``positions``.
+
+    A relation "left of" / "right of" alone ("the left one") takes the leftmost or
+    rightmost as the robot sees them.  A pointing ray keeps the candidates inside its
+    context angle and takes the one nearest the ray, as the seed's context area does.
+    Without a cue every candidate remains.
+    """
+    indices = list(range(len(positions)))
+    if pointing is not None and indices:
+        angles = [pointing.angle_to(p) for p in positions]
+        inside = [i for i in indices if angles[i] <= context]
+        indices = [min(inside, key=lambda i: angles[i])] if inside else []
+    if relation in ("left of", "right of") and len(indices) > 1:
+        across = {i: view.project(positions[i])[0] for i in indices}
+        pick = min if relation == "left of" else max
+        indices = [pick(indices, key=lambda i: across[i])]
+    return indices
