@@ -351,6 +351,7 @@ class Bus:
         self._timers: list[list[Any]] = []  # [period, next due (monotonic), callback]
         self._errors = Publisher(self, self.key(service, "error"), stream=False)
         self.errors_sent = 0
+        self._queries = 0
 
     # -- keys --
 
@@ -483,6 +484,8 @@ class Bus:
     ) -> list[Message]:
         """Send a request and return every reply; never waits longer than ``timeout``.
 
+        Like a publisher, the bus fills in the request's ``seq`` and ``source``.
+
         Raises
         ------
         BusTimeout
@@ -492,6 +495,9 @@ class Bus:
         Rejected
             A reply was not a valid document of an ``expected`` type.
         """
+        if request is not None:  # numbered and named like a published document
+            self._queries += 1
+            request.seq, request.source = self._queries, self.service
         payload = encode(request) if request is not None else None
         started = time.monotonic()
         replies = self.session.get(

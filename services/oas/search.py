@@ -19,11 +19,12 @@ Pure functions of arrays.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
 
-from services.oas.vision import Box, Image, position_of
+from services.oas.vision import Box, Image
 
 Vector = NDArray[np.float64]
 
@@ -67,6 +68,46 @@ class View:
         if z <= 1e-6:
             return float("nan"), float("nan"), z
         return fx * local[0] / z + cx, fy * local[1] / z + cy, z
+
+    @cached_property
+    def projected(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Pixel coordinates ``(N, 2)`` and depths ``(N,)`` of the points (depth 0 for
+        those behind the camera)."""
+        to_camera = np.linalg.inv(self.pose)
+        local = self.points @ to_camera[:3, :3].T + to_camera[:3, 3]
+        fx, fy, cx, cy = self.intrinsics
+        z = local[:, 2]
+        safe = np.where(z > 1e-6, z, 1.0)
+        uv = np.stack([fx * local[:, 0] / safe + cx, fy * local[:, 1] / safe + cy], axis=1)
+        return uv, np.where(z > 1e-6, z, 0.0)
+
+    def _inside(self, box: Box) -> NDArray[np.bool_]:
+        uv, z = self.projected
+        return (
+            (z > 0.05)
+            & (uv[:, 0] >= box.u)
+            & (uv[:, 0] < box.u + box.width)
+            & (uv[:, 1] >= box.v)
+            & (uv[:, 1] < box.v + box.height)
+        )
+
+    def depths_in(self, box: Box) -> NDArray[np.float64]:
+        """Depths of the points that fall in ``box`` of the image, metres."""
+        return self.projected[1][self._inside(box)]
+
+    def position_of(self, box: Box) -> Vector | None:
+        """Where the object ``box`` shows is, world frame, metres.
+
+        The nearest of the points that fall in the box lie on the object, the rest on
+        what is behind it; their median is the position.  ``None`` when no point falls
+        in the box.
+        """
+        inside = self._inside(box)
+        if not inside.any():
+            return None
+        points, depth = self.points[inside], self.projected[1][inside]
+        front = depth <= np.min(depth) + 0.05  # the object, not the wall behind its silhouette
+        return np.asarray(np.median(points[front], axis=0), dtype=np.float64)
 
     def sees(self, point: Vector, margin: float = 0.0) -> bool:
         """The point is in front of the camera and inside the image (less ``margin`` of it)."""
@@ -142,39 +183,49 @@ def roi_around(view: View, target: Vector, size: float = 0.5) -> Box | None:
 
 @dataclass(frozen=True)
 class Measured:
-    """A candidate's place in the world: centre and width, height (metres)."""
+    """A candidate's place in the world: centre, width and height, and how far what is
+    right above it lies behind it (metres; infinite when nothing is measured there)."""
 
     position: Vector
     width: float
     height: float
+    clearance: float
 
 
 def measure(view: View, box: Box) -> Measured | None:
-    """The world position of what ``box`` shows and its size at that depth."""
-    position = position_of(box, view.pose, view.intrinsics, view.points, np.eye(4))
+    """The world position of what ``box`` shows, its size at that depth and its clearance."""
+    position = view.position_of(box)
     if position is None:
         return None
     _, _, z = view.project(position)
     fx, fy = view.intrinsics[0], view.intrinsics[1]
-    return Measured(position, box.width * z / fx, box.height * z / fy)
+    strip = max(box.height // 2, 3)
+    above = view.depths_in(Box(box.u, box.v - strip, box.width, strip))
+    clearance = float(np.median(above)) - z if len(above) else float("inf")
+    return Measured(position, box.width * z / fx, box.height * z / fy, clearance)
 
 
 def plausible(
     measured: Measured | None,
     camera_position: Vector,
     *,
-    size: tuple[float, float] = (0.03, 0.45),
+    size: tuple[float, float] = (0.03, 0.35),
     reach: float = 3.5,
+    clearance: float = 0.1,
 ) -> bool:
-    """A candidate that can be an object on a table: between ``size`` metres wide and
-    high, at most ``reach`` metres from the robot (not a poster on the far wall, not a
-    person's trousers)."""
+    """A candidate that can be an object standing on something: between ``size`` metres
+    wide and high, at most ``reach`` metres from the robot, and with at least
+    ``clearance`` metres of depth between it and what is right above it (not a picture
+    on a wall, not a person's trousers)."""
     if measured is None:
         return False
     small, large = size
     distance = float(np.linalg.norm(measured.position[:2] - np.asarray(camera_position)[:2]))
     return (
-        small <= measured.width <= large and small <= measured.height <= large and distance <= reach
+        small <= measured.width <= large
+        and small <= measured.height <= large
+        and distance <= reach
+        and measured.clearance >= clearance
     )
 
 

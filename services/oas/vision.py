@@ -194,32 +194,3 @@ def pointing_roi(hand: tuple[float, float], direction: tuple[float, float], reac
     cu, cv = (float(x) for x in np.asarray(hand, dtype=float) + d / norm * reach)
     half = size / 2
     return Box(round(cu - half), round(cv - half), round(size), round(size))
-
-
-def position_of(
-    box: Box,
-    camera_pose: NDArray[np.float64],
-    intrinsics: tuple[float, float, float, float],
-    cloud: NDArray[np.floating],
-    cloud_pose: NDArray[np.float64],
-) -> NDArray[np.float64] | None:
-    """Where the object in ``box`` of the colour image is, world frame, metres.
-
-    The time-of-flight points (in their optical frame, placed by ``cloud_pose``) are
-    projected into the colour camera (``camera_pose``, intrinsics fx, fy, cx, cy); the
-    nearest of those that fall in the box lie on the object, the rest on what is behind
-    it.  Their median is the position; ``None`` when no point falls in the box.
-    """
-    world = cloud.astype(np.float64) @ cloud_pose[:3, :3].T + cloud_pose[:3, 3]
-    to_camera = np.linalg.inv(camera_pose)
-    local = world @ to_camera[:3, :3].T + to_camera[:3, 3]
-    ahead = local[:, 2] > 0.05
-    fx, fy, cx, cy = intrinsics
-    u = fx * local[ahead, 0] / local[ahead, 2] + cx
-    v = fy * local[ahead, 1] / local[ahead, 2] + cy
-    inside = (u >= box.u) & (u < box.u + box.width) & (v >= box.v) & (v < box.v + box.height)
-    if not inside.any():
-        return None
-    points, depth = world[ahead][inside], local[ahead, 2][inside]
-    front = depth <= np.min(depth) + 0.05  # the object, not the wall behind its silhouette
-    return np.asarray(np.median(points[front], axis=0), dtype=np.float64)

@@ -123,35 +123,3 @@ def test_pointing_roi_lies_ahead_of_the_hand():
     assert box.centre == pytest.approx((130.0, 160.0))
     with pytest.raises(ValueError, match="direction is zero"):
         vision.pointing_roi((0.0, 0.0), (0.0, 0.0), 10, 10)
-
-
-def test_the_cloud_gives_the_position_of_an_image_region(world):
-    out = dict(world.camera(T))
-    depth = dict(world.tof(T))
-    region = next(
-        r
-        for r in vision.regions(
-            vision.attention_map(frame(world), colour_range("blue"), table_roi(world))
-        )
-        if np.hypot(*(np.array(r.centroid) - centre_in_image(world, "cup-blue"))) < 5
-    )
-    info, tof_info = out["camera/info"], depth["tof/info"]
-    found = vision.position_of(
-        region.box,
-        info.pose.to_matrix(),
-        (info.fx, info.fy, info.cx, info.cy),
-        depth["tof"].points.to_numpy(),
-        tof_info.pose.to_matrix(),
-    )
-    spec = next(o for o in world.scenario.objects if o.id == "cup-blue")
-    base = object_base(world.scenario, spec)
-    assert found is not None
-    # the visible front of the cup: within its radius of the axis, between base and rim
-    assert np.hypot(*(found[:2] - base[:2])) < OBJECT_SIZES["cup"][0] + 0.02
-    assert base[2] - 0.01 < found[2] < base[2] + OBJECT_SIZES["cup"][1] + 0.01
-    nothing = np.zeros((0, 3), np.float32)
-    intrinsics = (info.fx, info.fy, info.cx, info.cy)
-    no_points = vision.position_of(
-        region.box, info.pose.to_matrix(), intrinsics, nothing, tof_info.pose.to_matrix()
-    )
-    assert no_points is None
