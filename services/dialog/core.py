@@ -57,8 +57,11 @@ class Task:
         The newest utterance the robot has not answered yet.
     request : str or None
         Id of the OAS request serving it.
-    query : str or None
-        Id of the scene query asked for it.
+    sent : set of str
+        Ids of every command sent for it (the request and its descriptions): a refusal
+        of any of them ends the task.
+    query, write : str or None
+        Id of the scene query or write asked for it and not answered yet.
     since : float
         When the OAS was asked, for the patience.
     asked : bool
@@ -70,7 +73,9 @@ class Task:
     exchange: Exchange
     waiting: Utterance
     request: str | None = None
+    sent: set[str] = field(default_factory=set)
     query: str | None = None
+    write: str | None = None
     since: float = 0.0
     asked: bool = False
 
@@ -82,6 +87,7 @@ class Dialog:
     robot: str = "BIRON"
     stack: GroundingStack = field(default_factory=GroundingStack)
     task: Task | None = None
+    last: Meaning | None = None  # what the last grounded task was about, for corrections
     pending: dict[str, tuple[str, Utterance, Meaning]] = field(default_factory=dict)
     _ids: itertools.count[int] = field(default_factory=itertools.count, repr=False)
 
@@ -102,15 +108,13 @@ class Dialog:
             return [self._say(utterance, "inform", f"Hello{name}! Show me your things.", now)]
         if task is not None and task.asked and meaning.act in ("answer", "correct", "inform"):
             return self._answered(task, utterance, meaning, unit, now)
-        if task is not None and task.request is not None:
+        if task is not None and (task.request or task.query or task.write):
             return [self._say(utterance, "refuse", "One moment, I am still looking.", now)]
         if meaning.act == "query":
             return self._ask_scene(utterance, meaning, "where", now)
-        if meaning.act == "correct" and self.stack.history:
-            last = self.stack.history[-1].presentation.verbal
-            if isinstance(last, Meaning):
-                merged = _merge(last, meaning)
-                return self._begin(utterance, replace(merged, act="inform"), unit, "correct", now)
+        if meaning.act == "correct" and self.last is not None:
+            merged = replace(_merge(self.last, meaning), act="inform")
+            return self._begin(utterance, merged, unit, "correct", now)
         if meaning.act in ("inform", "answer", "correct") and _about_object(meaning):
             return self._begin(utterance, meaning, unit, "default", now)
         if meaning.act in ("confirm", "deny"):
@@ -144,9 +148,11 @@ class Dialog:
         task.asked = False
         task.since = now
         m = task.meaning
+        describe_id = self._id("oas")
+        task.sent.add(describe_id)
         describe = OasRequest(
             stamp=now,
-            id=self._id("oas"),
+            id=describe_id,
             kind="describe",
             episode=task.request,
             object_type=m.object_type,
@@ -222,6 +228,7 @@ class Dialog:
             what = _phrase(stored.owner, stored.symbolic.colour, stored.type, task.user)
             return self._close(task, "confirm", f"Yes, I know {what}.", now)
         write_id = self._id("write")
+        task.write = write_id
         self.pending[write_id] = ("update", task.waiting, m)
         return [
             (
@@ -236,8 +243,9 @@ class Dialog:
         """The scene model acknowledged write ``corr`` (``committed`` or not)."""
         _purpose, _utterance, meaning = self.pending.pop(corr, ("", None, None))
         task = self.task
-        if task is None or meaning is None:
+        if task is None or meaning is None or task.write != corr:
             return []
+        task.write = None
         if not committed:
             return self._close(task, "refuse", "Sorry, I could not remember that.", now)
         what = _phrase(
@@ -256,6 +264,7 @@ class Dialog:
     def _to_oas(self, task: Task, now: float) -> Outputs:
         m = task.meaning
         task.request = self._id("oas")
+        task.sent.add(task.request)
         task.since = now
         request = OasRequest(
             stamp=now,
@@ -273,7 +282,7 @@ class Dialog:
     def oas(self, result: OasResult, now: float) -> Outputs:
         """The OAS (through the supervisor) answered or called back."""
         task = self.task
-        if task is None or result.corr not in (task.request, None):
+        if task is None or result.corr not in task.sent:
             return []  # an answer to a request given up (cancelled, timed out)
         m = task.meaning
         what = _phrase(m.owner, m.colour, m.object_type, task.user)
@@ -288,8 +297,8 @@ class Dialog:
             return self._close(task, "confirm", f"OK, this is {what}. I will remember it.", now)
         if result.outcome == "not_found":
             return self._close(task, "refuse", f"Sorry, I could not find {what}.", now)
-        if result.outcome == "cancelled":
-            return []
+        if result.outcome == "cancelled":  # the dialog's own cancels end the task first
+            return self._close(task, "refuse", "I stopped looking for it.", now)
         reason = (result.reason or "something went wrong").rstrip(".")
         return self._close(task, "refuse", f"Sorry, {reason}.", now)
 
@@ -311,10 +320,14 @@ class Dialog:
         return "reply", Reply(stamp=now, corr=utterance.id, act=act, text=text)
 
     def _close(self, task: Task, act: ReplyAct, text: str, now: float) -> Outputs:
-        """Answer the task's last utterance and ground (or drop) its exchange."""
+        """Answer the task's last utterance and ground its exchange, or drop it with the
+        robot's open question when the task ends before the user answered."""
         self.task = None
+        self.last = task.meaning
         if self.stack.top is task.exchange:
             self.stack.accept(InteractionUnit("robot", verbal=text))
+        elif task.exchange in self.stack.exchanges:
+            self.stack.abandon(task.exchange)
         return [self._say(task.waiting, act, text, now)]
 
 

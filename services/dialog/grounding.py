@@ -126,3 +126,12 @@ class GroundingStack:
         if top.relation in ("support", "correct"):
             return Grounded(top, retry=self.top)
         return Grounded(top)
+
+    def abandon(self, exchange: Exchange) -> list[Exchange]:
+        """Drop ``exchange`` and every exchange above it without grounding them (a task
+        that ended while the robot's question was still open); returns them."""
+        if exchange not in self.exchanges:
+            raise GroundingError("the stack does not hold that exchange")
+        at = self.exchanges.index(exchange)
+        dropped, self.exchanges = self.exchanges[at:], self.exchanges[:at]
+        return dropped

@@ -75,6 +75,9 @@ class Settings:
         Least normalised cross-correlation of a detection.
     roi_size : float
         Width of the region of interest around the pointed-at place, metres.
+    looks : int
+        Images a candidate must be seen in, at the same place, to count (a passing
+        person's parallax leaves artefacts for a frame or two, objects stay).
     no_images : float
         Wall seconds without any camera image after which a request fails.
     query_timeout : float
@@ -86,6 +89,7 @@ class Settings:
     turn_wait: float = 3.0
     ncc_threshold: float = 0.75
     roi_size: float = 0.5
+    looks: int = 3
     no_images: float = 5.0
     query_timeout: float = 2.0
 
@@ -115,6 +119,8 @@ class Search:
     looked: bool = False  # the gesture is in and the camera points where it should
     turned: tuple[float, float] | None = None  # the head's commanded pan, tilt
     turn_started: float = 0.0  # sensor time of the command
+    looks: list[tuple[float, list[Candidate]]] = field(default_factory=list)  # stamp, found
+    converted: dict[str, Converted] = field(default_factory=dict)  # colour words looked up
     view: np.ndarray | None = None  # the image patch of the object analysed
     colour: Hsi | None = None  # and its colour
 
@@ -275,8 +281,9 @@ class OasNode:
 
     # -- looking: the gesture, the head, a fresh image --
 
-    def _look(self, work: Callable[[search.View], None]) -> None:
-        """Run ``work`` on a view once the gesture is in and the head points there."""
+    def _look(self, work: Callable[[search.View], list[Candidate] | None]) -> None:
+        """Run ``work`` on views once the gesture is in and the head points there, and
+        decide on the candidates that every one of ``Settings.looks`` images shows."""
         s = self.search
         assert s is not None
 
@@ -317,7 +324,21 @@ class OasNode:
                     self.waiting = again
                     return
             s.looked = True
-        work(self._view())
+        assert self.image is not None
+        if s.looks and s.looks[-1][0] == self.image.stamp:
+            self.waiting = again  # the same image again (a gesture came in): wait for the next
+            return
+        view = self._view()
+        found = work(view)
+        if found is None:
+            return  # the work fired a trigger of its own
+        s.looks.append((self.image.stamp, found))
+        if len(s.looks) < self.settings.looks:
+            self.waiting = again
+            return
+        looks, s.looks = [look for _, look in s.looks], []
+        stable = search.persistent([[c.position for c in look] for look in looks])
+        self._decide(view, [looks[-1][i] for i in stable])
 
     def _pointing(self, since: float) -> search.Pointing | None:
         recent = [g for g in self.gestures if g.stamp >= since - self.settings.gesture_recent]
@@ -375,7 +396,7 @@ class OasNode:
     def _detect(self) -> None:
         self._look(self._detect_in)
 
-    def _detect_in(self, view: search.View) -> None:
+    def _detect_in(self, view: search.View) -> list[Candidate]:
         s = self.search
         assert s is not None
         roi = self._roi(view)
@@ -393,20 +414,22 @@ class OasNode:
                 if search.plausible(measured, view.pose[:3, 3]):
                     assert measured is not None
                     found.append(Candidate(match.box, measured.position, object_id, match.score))
-        self._decide(view, found)
+        return found
 
     # -- VisAtt: an unknown object, by colour --
 
     def _attend(self) -> None:
         self._look(self._attend_in)
 
-    def _attend_in(self, view: search.View) -> None:
+    def _attend_in(self, view: search.View) -> list[Candidate] | None:
         s = self.search
         assert s is not None
         roi = self._roi(view)
         colours: HsiRange | None = None
         if s.request.colour is not None:
-            converted = self._convert(s.request.colour)
+            if s.request.colour not in s.converted:
+                s.converted[s.request.colour] = self._convert(s.request.colour)
+            converted = s.converted[s.request.colour]
             if converted.outcome == "found" and converted.range is not None:
                 colours = converted.range
             elif converted.outcome == "unknown":
@@ -414,11 +437,11 @@ class OasNode:
                     Trigger.INSUFFICIENT,
                     reason=f"I do not know the colour {s.request.colour}; what does it look like?",
                 )
-                return
+                return None
         if colours is None and roi is None:
             what = "What colour is it?" if s.request.colour is None else "Can you show it to me?"
             self.fire(Trigger.INSUFFICIENT, reason=what)
-            return
+            return None
         if colours is None:  # a many-coloured (or colourless) object in front of the hand
             assert roi is not None
             mask = vision.segment(view.image, roi)
@@ -426,11 +449,11 @@ class OasNode:
             mask = vision.attention_map(view.image, colours, roi)
         found = []
         for region in vision.regions(mask):
-            measured = search.measure(view, region.box)
+            measured = search.measure(view, region.box, mask)
             if search.plausible(measured, view.pose[:3, 3]):
                 assert measured is not None
                 found.append(Candidate(region.box, measured.position))
-        self._decide(view, found)
+        return found
 
     # -- ObjAna: the user's cue, or what the chosen region is --
 

@@ -81,33 +81,50 @@ class View:
         uv = np.stack([fx * local[:, 0] / safe + cx, fy * local[:, 1] / safe + cy], axis=1)
         return uv, np.where(z > 1e-6, z, 0.0)
 
-    def _inside(self, box: Box) -> NDArray[np.bool_]:
+    def _inside(self, box: Box, mask: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
         uv, z = self.projected
-        return (
+        inside = (
             (z > 0.05)
             & (uv[:, 0] >= box.u)
             & (uv[:, 0] < box.u + box.width)
             & (uv[:, 1] >= box.v)
             & (uv[:, 1] < box.v + box.height)
         )
+        if mask is not None:  # only the points that land on the region's own pixels
+            height, width = mask.shape
+            u = np.clip(uv[inside, 0].astype(int), 0, width - 1)
+            v = np.clip(uv[inside, 1].astype(int), 0, height - 1)
+            inside[inside] = mask[v, u]
+        return inside
 
     def depths_in(self, box: Box) -> NDArray[np.float64]:
         """Depths of the points that fall in ``box`` of the image, metres."""
         return self.projected[1][self._inside(box)]
 
-    def position_of(self, box: Box) -> Vector | None:
-        """Where the object ``box`` shows is, world frame, metres.
+    def position_of(
+        self, box: Box, mask: NDArray[np.bool_] | None = None, share: float = 0.3
+    ) -> Vector | None:
+        """Where the object ``box`` (and the pixels of ``mask`` in it) shows is, world
+        frame, metres.
 
-        The nearest of the points that fall in the box lie on the object, the rest on
-        what is behind it; their median is the position.  ``None`` when no point falls
-        in the box.
+        The points split into layers of depth (gaps over 5 cm); the nearest layer lies
+        on the object, the ones behind on what its silhouette hides, and the median of
+        the layer is the position.  With a mask only the points that land on the
+        region's own pixels count, and the nearest layer must hold ``share`` of them: the
+        time-of-flight camera sits lower than the colour camera, so a person in front of
+        a picture casts a few points onto pixels where the colour camera sees the
+        picture.  ``None`` when no point falls there.
         """
-        inside = self._inside(box)
+        inside = self._inside(box, mask)
         if not inside.any():
             return None
         points, depth = self.points[inside], self.projected[1][inside]
-        front = depth <= np.min(depth) + 0.05  # the object, not the wall behind its silhouette
-        return np.asarray(np.median(points[front], axis=0), dtype=np.float64)
+        order = np.argsort(depth)
+        layer = np.concatenate([[0], np.cumsum(np.diff(depth[order]) > 0.05)])
+        counts = np.bincount(layer)
+        least = 1 if mask is None else share * len(depth)
+        first = int(np.flatnonzero(counts >= least)[0]) if (counts >= least).any() else 0
+        return np.asarray(np.median(points[order][layer == first], axis=0), dtype=np.float64)
 
     def sees(self, point: Vector, margin: float = 0.0) -> bool:
         """The point is in front of the camera and inside the image (less ``margin`` of it)."""
@@ -192,9 +209,10 @@ class Measured:
     clearance: float
 
 
-def measure(view: View, box: Box) -> Measured | None:
-    """The world position of what ``box`` shows, its size at that depth and its clearance."""
-    position = view.position_of(box)
+def measure(view: View, box: Box, mask: NDArray[np.bool_] | None = None) -> Measured | None:
+    """The world position of what ``box`` shows (on ``mask``'s pixels, when given), its
+    size at that depth and its clearance."""
+    position = view.position_of(box, mask)
     if position is None:
         return None
     _, _, z = view.project(position)
@@ -254,3 +272,16 @@ def choose(
         pick = min if relation == "left of" else max
         indices = [pick(indices, key=lambda i: across[i])]
     return indices
+
+
+def persistent(looks: list[list[Vector]], within: float = 0.05) -> list[int]:
+    """The candidates of the last look that every earlier look shows within ``within``
+    metres, by index: what stays is an object, what comes and goes is not."""
+    if not looks:
+        return []
+    last, earlier = looks[-1], looks[:-1]
+    return [
+        i
+        for i, p in enumerate(last)
+        if all(any(np.linalg.norm(p - q) <= within for q in look) for look in earlier)
+    ]

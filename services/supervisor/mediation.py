@@ -48,14 +48,14 @@ class Mediation:
     oas_state: str = "ObjAlert"
     person_seen: float | None = None
 
-    def token(self, name: str, alive: bool) -> Outputs:
+    def token(self, name: str, alive: bool, now: float) -> Outputs:
         """A liveliness token came or went; an OAS that goes fails its request."""
         if alive:
             self.alive.add(name)
             return []
         self.alive.discard(name)
         if name == "oas" and self.running is not None:
-            failed = self._answer(self.running, "the object attention system stopped", 0.0)
+            failed = self._answer(self.running, "the object attention system stopped", now)
             self.running, self.oas_state = None, "ObjAlert"
             return failed
         return []

@@ -115,7 +115,7 @@ class SupervisorNode:
             self._apply(self.supervision.exited(name, code, time.time()))
 
     def _on_token(self, name: str, alive: bool) -> None:
-        self._send(self.mediation.token(name, alive))
+        self._send(self.mediation.token(name, alive, time.time()))
         self._apply(self.supervision.token(name, alive, time.time()))
 
     # -- mediation between dialog and the OAS --

@@ -52,8 +52,9 @@ def candidates(world: World, view: search.View, colour: str) -> list[np.ndarray]
     colours = CONVERTER.to_visual("colour", colour).range
     assert colours is not None
     out = []
-    for region in vision.regions(vision.attention_map(view.image, colours)):
-        measured = search.measure(view, region.box)
+    mask = vision.attention_map(view.image, colours)
+    for region in vision.regions(mask):
+        measured = search.measure(view, region.box, mask)
         if search.plausible(measured, view.pose[:3, 3]):
             assert measured is not None
             out.append(measured.position)
@@ -126,3 +127,11 @@ def test_choose_by_relation_and_by_pointing(world):
     assert search.choose(reds, view, pointing=at_first) == [0]
     away = search.Pointing(reds[0], np.array([-1.0, 0.0, 0.0]))
     assert search.choose(reds, view, pointing=away) == []
+
+
+def test_only_what_every_look_shows_persists():
+    cup, ghost = np.array([2.0, 0.3, 0.8]), np.array([3.3, -1.0, 1.4])
+    looks = [[cup], [cup + 0.01, ghost], [ghost, cup - 0.01]]
+    assert search.persistent(looks) == [1]
+    assert search.persistent([[cup], []]) == [] and search.persistent([]) == []
+    assert search.persistent([[cup, ghost]]) == [0, 1]
