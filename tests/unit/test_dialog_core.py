@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from typing import TypeVar
 
-import pytest
-
 from common.messages import Message, encode
 from common.messages.dialog import Reply, Utterance
 from common.messages.geometry import Vec3
