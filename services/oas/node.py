@@ -32,6 +32,7 @@ import numpy as np
 from common.arrays import Array
 from common.bus import Bus
 from common.errors import BusError
+from common.imaging import View
 from common.messages.geometry import Vec3
 from common.messages.oas import OasRequest, OasResult
 from common.messages.perception import Gesture
@@ -281,7 +282,7 @@ class OasNode:
 
     # -- looking: the gesture, the head, a fresh image --
 
-    def _look(self, work: Callable[[search.View], list[Candidate] | None]) -> None:
+    def _look(self, work: Callable[[View], list[Candidate] | None]) -> None:
         """Run ``work`` on views once the gesture is in and the head points there, and
         decide on the candidates that every one of ``Settings.looks`` images shows."""
         s = self.search
@@ -355,11 +356,11 @@ class OasNode:
         points = self.cloud.points.to_numpy().astype(np.float64)
         return points @ pose[:3, :3].T + pose[:3, 3]
 
-    def _view(self) -> search.View:
+    def _view(self) -> View:
         assert self.image is not None and self.camera is not None
         info = self.camera
         assert info.pose is not None
-        return search.View(
+        return View(
             image=self.image.pixels.to_numpy(),
             pose=info.pose.to_matrix(),
             intrinsics=(info.fx, info.fy, info.cx, info.cy),
@@ -368,14 +369,14 @@ class OasNode:
             tilt=info.tilt or 0.0,
         )
 
-    def _roi(self, view: search.View) -> vision.Box | None:
+    def _roi(self, view: View) -> vision.Box | None:
         s = self.search
         assert s is not None
         if s.target is None:
             return None
         return search.roi_around(view, s.target, self.settings.roi_size)
 
-    def _decide(self, view: search.View, candidates: list[Candidate]) -> None:
+    def _decide(self, view: View, candidates: list[Candidate]) -> None:
         """Fire found, ambiguous or not found for the candidates that remain."""
         s = self.search
         assert s is not None
@@ -396,7 +397,7 @@ class OasNode:
     def _detect(self) -> None:
         self._look(self._detect_in)
 
-    def _detect_in(self, view: search.View) -> list[Candidate]:
+    def _detect_in(self, view: View) -> list[Candidate]:
         s = self.search
         assert s is not None
         roi = self._roi(view)
@@ -421,7 +422,7 @@ class OasNode:
     def _attend(self) -> None:
         self._look(self._attend_in)
 
-    def _attend_in(self, view: search.View) -> list[Candidate] | None:
+    def _attend_in(self, view: View) -> list[Candidate] | None:
         s = self.search
         assert s is not None
         roi = self._roi(view)

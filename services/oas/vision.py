@@ -2,7 +2,6 @@
 
 The image operations of the Object Attention System (seed lines 7553–7795, 8400–8555):
 
-- :func:`hsi` converts BGR pixels to the HSI colour model the scene model stores;
 - :func:`attention_map` marks the pixels of a colour range (a word converted by the
   modality converter, e.g. red = hue 330..20) and :func:`regions` cuts the map into
   regions of interest, largest first (the seed's "attention maps" for unknown objects);
@@ -20,35 +19,9 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from numpy.typing import NDArray
 
+from common.imaging import Box, Image, Mask, hsi
 from common.messages.scene import Hsi, HsiRange
-
-Image = NDArray[np.uint8]
-Mask = NDArray[np.bool_]
-
-
-@dataclass(frozen=True)
-class Box:
-    """An image box, pixels: top-left (u, v), width and height."""
-
-    u: int
-    v: int
-    width: int
-    height: int
-
-    @property
-    def centre(self) -> tuple[float, float]:
-        return (self.u + self.width / 2, self.v + self.height / 2)
-
-    def clipped(self, width: int, height: int) -> Box:
-        """The part of the box inside an image of this size (possibly empty)."""
-        u0, v0 = max(self.u, 0), max(self.v, 0)
-        u1, v1 = min(self.u + self.width, width), min(self.v + self.height, height)
-        return Box(u0, v0, max(u1 - u0, 0), max(v1 - v0, 0))
-
-    def crop(self, image: NDArray[np.generic]) -> NDArray[np.generic]:
-        return image[self.v : self.v + self.height, self.u : self.u + self.width]
 
 
 @dataclass(frozen=True)
@@ -58,24 +31,6 @@ class Region:
     box: Box
     area: int
     centroid: tuple[float, float]
-
-
-def hsi(bgr: Image) -> NDArray[np.float64]:
-    """HSI of every pixel, ``(..., 3)``: hue in degrees [0, 360), saturation and
-    intensity in [0, 1] (intensity the mean of R, G, B; saturation 1 − min / mean)."""
-    rgb = bgr[..., ::-1].astype(np.float64) / 255.0
-    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
-    intensity = rgb.mean(axis=-1)
-    low = rgb.min(axis=-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        saturation = np.where(intensity > 0, 1.0 - low / intensity, 0.0)
-        numerator = 0.5 * ((r - g) + (r - b))
-        denominator = np.sqrt((r - g) ** 2 + (r - b) * (g - b))
-        theta = np.degrees(
-            np.arccos(np.clip(numerator / np.where(denominator > 0, denominator, 1), -1, 1))
-        )
-    hue = np.where(b > g, 360.0 - theta, theta) % 360.0
-    return np.stack([hue, saturation, intensity], axis=-1)
 
 
 def attention_map(bgr: Image, colours: HsiRange, roi: Box | None = None) -> Mask:

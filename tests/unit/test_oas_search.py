@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from common.imaging import View
 from common.messages.perception import Gesture
 from services.oas import search, vision
 from services.scene_model.core import ModalityConverter
@@ -21,12 +22,12 @@ def world() -> World:
     return World(load_scenario(DEFAULT_SCENARIO))
 
 
-def view_at(world: World, t: float) -> search.View:
+def view_at(world: World, t: float) -> View:
     camera, tof = dict(world.camera(t)), dict(world.tof(t))
     info, tof_info = camera["camera/info"], tof["tof/info"]
     pose = tof_info.pose.to_matrix()
     points = tof["tof"].points.to_numpy().astype(np.float64) @ pose[:3, :3].T + pose[:3, 3]
-    return search.View(
+    return View(
         image=camera["camera"].pixels.to_numpy(),
         pose=info.pose.to_matrix(),
         intrinsics=(info.fx, info.fy, info.cx, info.cy),
@@ -48,7 +49,7 @@ def truth_pointing(world: World, t: float) -> search.Pointing:
     return search.Pointing(gesture.origin.to_numpy(), gesture.direction.to_numpy())
 
 
-def candidates(world: World, view: search.View, colour: str) -> list[np.ndarray]:
+def candidates(world: World, view: View, colour: str) -> list[np.ndarray]:
     colours = CONVERTER.to_visual("colour", colour).range
     assert colours is not None
     out = []
