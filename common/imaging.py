@@ -12,6 +12,9 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from common.messages.sensors import CameraInfo, PointCloud
+from common.messages.sensors import Image as ImageMessage
+
 Image = NDArray[np.uint8]
 Mask = NDArray[np.bool_]
 Vector = NDArray[np.float64]
@@ -161,3 +164,22 @@ class View:
         width, height = self.size
         mu, mv = margin * width, margin * height
         return z > 0 and mu <= u < width - mu and mv <= v < height - mv
+
+
+def view_of(
+    image: ImageMessage, camera: CameraInfo, cloud: PointCloud, tof: CameraInfo
+) -> View | None:
+    """The View of a colour image and a time-of-flight cloud with their calibrations;
+    ``None`` when a calibration does not say where its camera is (no pose)."""
+    if camera.pose is None or tof.pose is None:
+        return None
+    pose = tof.pose.to_matrix()
+    points = cloud.points.to_numpy().astype(np.float64) @ pose[:3, :3].T + pose[:3, 3]
+    return View(
+        image=image.pixels.to_numpy(),
+        pose=camera.pose.to_matrix(),
+        intrinsics=(camera.fx, camera.fy, camera.cx, camera.cy),
+        points=points,
+        pan=camera.pan or 0.0,
+        tilt=camera.tilt or 0.0,
+    )

@@ -175,6 +175,10 @@ class Gesture(Spatial):
         Start of the pointing ray (the hand), metres.
     direction : Vec3, optional
         Direction of the pointing ray, a unit vector.
+    image_position : Point2, optional
+        The hand in the colour image, pixels.
+    image_direction : float, optional
+        The pointing direction in the colour image, radians, ``atan2(dv, du)``.
     targets : list of Target
         Objects the ray may designate (0 to 16).
     """
@@ -188,7 +192,9 @@ class Gesture(Spatial):
     person: int = attr()
     origin: Vec3 | None = element(default=None)
     direction: Vec3 | None = element(default=None)
+    image_position: Point2 | None = element(default=None)
     targets: list[Target] = element(default_factory=list, tag="target")
+    image_direction: float | None = attr(default=None)
 
 
 # -- Speakers ------------------------------------------------------------------

@@ -32,7 +32,7 @@ import numpy as np
 from common.arrays import Array
 from common.bus import Bus
 from common.errors import BusError
-from common.imaging import View
+from common.imaging import View, view_of
 from common.messages.geometry import Vec3
 from common.messages.oas import OasRequest, OasResult
 from common.messages.perception import Gesture
@@ -135,7 +135,7 @@ class OasNode:
         self.machine = Machine()
         self.search: Search | None = None
         self.image: Image | None = None
-        self.camera: CameraInfo | None = None
+        self.infos: dict[float, CameraInfo] = {}  # the newest calibrations, by stamp
         self.cloud: PointCloud | None = None
         self.tof: CameraInfo | None = None
         self.gestures: list[Gesture] = []
@@ -199,7 +199,11 @@ class OasNode:
         self._resume()
 
     def on_camera(self, info: CameraInfo) -> None:
-        self.camera = info
+        # an image goes with the calibration of its own stamp: the head may be turning
+        self.infos[info.stamp] = info
+        while len(self.infos) > 16:
+            del self.infos[min(self.infos)]
+        self._resume()  # it is published just after its image
 
     def on_cloud(self, cloud: PointCloud) -> None:
         self.cloud = cloud
@@ -292,7 +296,7 @@ class OasNode:
             self._look(work)
 
         if self.image is None or self.camera is None or self.cloud is None or self.tof is None:
-            self.waiting = again
+            self.waiting = again  # no image yet, or its calibration has not arrived
             return
         if self.camera.pose is None or self.tof.pose is None:
             self._fail("the camera calibration does not say where the cameras are (no pose)")
@@ -304,7 +308,7 @@ class OasNode:
                     self.waiting = again
                     return
                 if s.pointing is not None:
-                    s.target = search.pointed_at(s.pointing, self._points())
+                    s.target = search.pointed_at(s.pointing, self._view().points)
             view = self._view()
             if s.target is not None and not view.sees(s.target, margin=0.2):
                 if s.turned is None:
@@ -318,12 +322,20 @@ class OasNode:
                         )
                     )
                     s.turn_started = self.now
+                    log.info("turning the camera to pan %.3f, tilt %.3f", *s.turned)
                     self.waiting = again
                     return
                 reached = abs(view.pan - s.turned[0]) < 0.01 and abs(view.tilt - s.turned[1]) < 0.01
                 if not reached and self.now - s.turn_started < self.settings.turn_wait:
                     self.waiting = again
                     return
+                if not reached:
+                    log.warning(
+                        "the camera did not reach pan %.3f, tilt %.3f (at %.3f, %.3f)",
+                        *s.turned,
+                        view.pan,
+                        view.tilt,
+                    )
             s.looked = True
         assert self.image is not None
         if s.looks and s.looks[-1][0] == self.image.stamp:
@@ -350,24 +362,17 @@ class OasNode:
         d = g.direction.to_numpy()
         return search.Pointing(g.origin.to_numpy(), d / np.linalg.norm(d))
 
-    def _points(self) -> np.ndarray:
-        assert self.cloud is not None and self.tof is not None and self.tof.pose is not None
-        pose = self.tof.pose.to_matrix()
-        points = self.cloud.points.to_numpy().astype(np.float64)
-        return points @ pose[:3, :3].T + pose[:3, 3]
+    @property
+    def camera(self) -> CameraInfo | None:
+        """The calibration of the newest image."""
+        return self.infos.get(self.image.stamp) if self.image is not None else None
 
     def _view(self) -> View:
-        assert self.image is not None and self.camera is not None
-        info = self.camera
-        assert info.pose is not None
-        return View(
-            image=self.image.pixels.to_numpy(),
-            pose=info.pose.to_matrix(),
-            intrinsics=(info.fx, info.fy, info.cx, info.cy),
-            points=self._points(),
-            pan=info.pan or 0.0,
-            tilt=info.tilt or 0.0,
-        )
+        """The newest look (the node checked the calibration has poses before)."""
+        assert self.image and self.camera and self.cloud and self.tof
+        view = view_of(self.image, self.camera, self.cloud, self.tof)
+        assert view is not None
+        return view
 
     def _roi(self, view: View) -> vision.Box | None:
         s = self.search
@@ -381,7 +386,7 @@ class OasNode:
         s = self.search
         assert s is not None
         keep = search.choose(
-            [c.position for c in candidates], view, relation=s.request.relation, pointing=s.pointing
+            [c.position for c in candidates], view, relation=s.request.relation, target=s.target
         )
         s.candidates = [candidates[i] for i in keep] if keep else candidates
         if len(keep) == 1:

@@ -35,14 +35,6 @@ class Pointing:
     origin: Vector
     direction: Vector
 
-    def angle_to(self, point: Vector) -> float:
-        """Angle between the ray and the way from the hand to ``point``, radians."""
-        way = np.asarray(point, float) - self.origin
-        norm = float(np.linalg.norm(way))
-        if norm == 0:
-            return float(np.pi)
-        return float(np.arccos(np.clip(way @ self.direction / norm, -1.0, 1.0)))
-
 
 def pointed_at(
     pointing: Pointing,
@@ -146,21 +138,21 @@ def choose(
     view: View,
     *,
     relation: str | None = None,
-    pointing: Pointing | None = None,
-    context: float = np.radians(20.0),
+    target: Vector | None = None,
+    context: float = 0.3,
 ) -> list[int]:
     """The candidates that remain after the user's cues, by index into ``positions``.
 
     A relation "left of" / "right of" alone ("the left one") takes the leftmost or
-    rightmost as the robot sees them.  A pointing ray keeps the candidates inside its
-    context angle and takes the one nearest the ray, as the seed's context area does.
-    Without a cue every candidate remains.
+    rightmost as the robot sees them.  The place a pointing ray meets (``target``, see
+    :func:`pointed_at`) keeps the candidates within ``context`` metres of it and takes
+    the nearest.  Without a cue every candidate remains.
     """
     indices = list(range(len(positions)))
-    if pointing is not None and indices:
-        angles = [pointing.angle_to(p) for p in positions]
-        inside = [i for i in indices if angles[i] <= context]
-        indices = [min(inside, key=lambda i: angles[i])] if inside else []
+    if target is not None and indices:
+        distance = [float(np.linalg.norm(np.asarray(p) - target)) for p in positions]
+        inside = [i for i in indices if distance[i] <= context]
+        indices = [min(inside, key=lambda i: distance[i])] if inside else []
     if relation in ("left of", "right of") and len(indices) > 1:
         across = {i: view.project(positions[i])[0] for i in indices}
         pick = min if relation == "left of" else max

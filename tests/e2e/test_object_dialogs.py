@@ -20,13 +20,16 @@ import pytest
 from common.bus import Bus
 from common.messages.dialog import Reply, Utterance
 from common.messages.oas import OasState
+from common.messages.perception import Gesture
 from common.messages.scene import Match, SceneObjectBody, SceneObjects, SceneQuery
+from common.messages.sensors import CameraInfo
 from common.messages.system import SystemState
 from services.sensors.__main__ import load_scenario
 from services.sensors.core import object_base
 from tests.conftest import ROOT, System, wait_for
 
 SCENARIOS = ROOT / "deploy" / "scenarios"
+SERVICES = ("sensors", "scene_model", "perception", "oas", "dialog")
 
 
 def services(scenario: str, db: Path) -> str:
@@ -38,6 +41,7 @@ def services(scenario: str, db: Path) -> str:
         [
             table("sensors", "--scenario", str(SCENARIOS / f"{scenario}.toml")),
             table("scene_model", "--db", str(db)),
+            table("perception"),
             table("oas", "--gesture-wait", "1.0"),
             table("dialog"),
         ]
@@ -68,10 +72,16 @@ class User:
         return wait_for(answered, timeout=timeout, every=0.0)
 
     def visited(self) -> list[str]:
-        """The OAS states of the last request, in order."""
-        while self.bus.spin_once(0.0):
-            pass
-        return [s.state for s in self.states]
+        """The OAS states so far, in order, once it is alert again (its state documents
+        travel on their own key and may arrive just after the reply)."""
+
+        def alert() -> list[str] | None:
+            while self.bus.spin_once(0.01):
+                pass
+            states = [s.state for s in self.states]
+            return states if states and states[-1] == "ObjAlert" else None
+
+        return wait_for(alert, timeout=10, every=0.0)
 
     def stored(self, **match: str) -> list[SceneObjectBody]:
         answer = self.bus.query(self.bus.key("scene_model", "query"),
@@ -91,7 +101,7 @@ def start(start_system, tmp_path: Path) -> Iterator[Callable[[str, str], tuple[S
         system = start_system(services(scenario, tmp_path / "scene.sqlite"))
         bus = system.client()
         buses.append(bus)
-        wait_for(lambda: {"sensors", "scene_model", "oas", "dialog"} <= bus.alive(), timeout=60)
+        wait_for(lambda: set(SERVICES) <= bus.alive(), timeout=60)
         return system, User(bus, user)
 
     yield run
@@ -181,10 +191,33 @@ def test_acknowledged_objects_survive_a_sigkill_of_the_scene_model(start):
     assert answer.act == "inform" and "Your blue cup is" in answer.text
 
 
-@pytest.mark.parametrize("text", ["This is my blue cup"])
-def test_make_up_default_world_grounds_the_blue_cup(start, text):
+def test_brittas_blue_cup_two_regions_the_gesture_picks_one(start):
+    _, britta = start("britta-blue-cups", "Britta")
+    gestures: list[Gesture] = []
+    britta.bus.subscribe(britta.bus.key("perception", "gesture"), Gesture, gestures.append,
+                         stream=True)  # fmt: skip
+
+    def pointing() -> bool:
+        britta.bus.spin_once(0.05)
+        return any(g.kind == "pointing" for g in gestures)
+
+    wait_for(pointing, timeout=30, every=0.0)  # she points a few seconds into the scenario
+    heads: list[CameraInfo] = []
+    britta.bus.subscribe(britta.bus.key("sensors", "camera", "info"), CameraInfo, heads.append,
+                         stream=True)  # fmt: skip
+    reply = britta.say("This is Britta's blue cup")
+    assert (reply.act, reply.text) == ("confirm", "OK, this is your blue cup. I will remember it.")
+    [cup] = britta.stored(type="cup")
+    assert near(cup, "britta-blue-cups", "cup-blue-1", within=0.1)
+    assert (cup.owner, cup.symbolic.colour) == ("Britta", "blue")
+    assert cup.visual is not None and cup.visual.views and cup.visual.hsi is not None
+    britta.bus.spin_once(0.5)
+    assert heads and heads[-1].tilt is not None and heads[-1].tilt < -0.2  # it looked down there
+
+
+def test_make_up_default_world_grounds_the_blue_cup(start):
     _, thomas = start("default", "Thomas")
-    reply = thomas.say(text)
+    reply = thomas.say("This is my blue cup")
     assert (reply.act, reply.text) == ("confirm", "OK, this is your blue cup. I will remember it.")
     [cup] = thomas.stored(type="cup")
     assert near(cup, "default", "cup-blue") and cup.owner == "Thomas"

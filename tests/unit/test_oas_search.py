@@ -122,12 +122,9 @@ def test_choose_by_relation_and_by_pointing(world):
     # the left one as the robot sees it has the larger y (the world's y points left)
     assert reds[left[0]][1] > reds[right[0]][1]
     assert search.choose(reds, view) == [0, 1]
-    at_first = search.Pointing(
-        reds[0] + np.array([-0.5, 0.0, 0.3]), np.array([0.5, 0.0, -0.3]) / np.hypot(0.5, 0.3)
-    )
-    assert search.choose(reds, view, pointing=at_first) == [0]
-    away = search.Pointing(reds[0], np.array([-1.0, 0.0, 0.0]))
-    assert search.choose(reds, view, pointing=away) == []
+    near_first = reds[0] + np.array([-0.1, -0.05, 0.0])
+    assert search.choose(reds, view, target=near_first) == [0]
+    assert search.choose(reds, view, target=reds[0] + np.array([0.0, 0.0, 1.0])) == []
 
 
 def test_only_what_every_look_shows_persists():
