@@ -77,6 +77,8 @@ class View:
         Time-of-flight points in the world frame, ``(N, 3)`` metres.
     pan, tilt : float
         The head's angles when the image was taken, radians.
+    stamp : float
+        When the image was taken (sensor time), seconds.
     """
 
     image: Image
@@ -85,6 +87,7 @@ class View:
     points: NDArray[np.float64]
     pan: float = 0.0
     tilt: float = 0.0
+    stamp: float = 0.0
 
     @property
     def size(self) -> tuple[int, int]:
@@ -182,4 +185,5 @@ def view_of(
         points=points,
         pan=camera.pan or 0.0,
         tilt=camera.tilt or 0.0,
+        stamp=image.stamp,
     )

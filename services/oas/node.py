@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -77,8 +78,9 @@ class Settings:
     roi_size : float
         Width of the region of interest around the pointed-at place, metres.
     looks : int
-        Images a candidate must be seen in, at the same place, to count (a passing
-        person's parallax leaves artefacts for a frame or two, objects stay).
+        The newest images from where the head stands that a candidate must be seen in,
+        at the same place, to count (a passing person's parallax leaves artefacts for a
+        frame or two, objects stay).
     no_images : float
         Wall seconds without any camera image after which a request fails.
     query_timeout : float
@@ -120,7 +122,7 @@ class Search:
     looked: bool = False  # the gesture is in and the camera points where it should
     turned: tuple[float, float] | None = None  # the head's commanded pan, tilt
     turn_started: float = 0.0  # sensor time of the command
-    looks: list[tuple[float, list[Candidate]]] = field(default_factory=list)  # stamp, found
+    steady: float = float("-inf")  # sensor time from which the head stands where it looks
     converted: dict[str, Converted] = field(default_factory=dict)  # colour words looked up
     view: np.ndarray | None = None  # the image patch of the object analysed
     colour: Hsi | None = None  # and its colour
@@ -135,7 +137,8 @@ class OasNode:
         self.machine = Machine()
         self.search: Search | None = None
         self.image: Image | None = None
-        self.infos: dict[float, CameraInfo] = {}  # the newest calibrations, by stamp
+        self.recent: deque[View] = deque(maxlen=self.settings.looks)  # the newest looks
+        self.uncalibrated = False  # a calibration came without the camera's pose
         self.cloud: PointCloud | None = None
         self.tof: CameraInfo | None = None
         self.gestures: list[Gesture] = []
@@ -199,11 +202,16 @@ class OasNode:
         self._resume()
 
     def on_camera(self, info: CameraInfo) -> None:
-        # an image goes with the calibration of its own stamp: the head may be turning
-        self.infos[info.stamp] = info
-        while len(self.infos) > 16:
-            del self.infos[min(self.infos)]
-        self._resume()  # it is published just after its image
+        # an image goes with the calibration of its own stamp (published just after it):
+        # the head may be turning
+        image, cloud, tof = self.image, self.cloud, self.tof
+        if image is None or cloud is None or tof is None or image.stamp != info.stamp:
+            return
+        view = view_of(image, info, cloud, tof)
+        self.uncalibrated = view is None
+        if view is not None:
+            self.recent.append(view)
+        self._resume()
 
     def on_cloud(self, cloud: PointCloud) -> None:
         self.cloud = cloud
@@ -295,11 +303,11 @@ class OasNode:
         def again() -> None:
             self._look(work)
 
-        if self.image is None or self.camera is None or self.cloud is None or self.tof is None:
-            self.waiting = again  # no image yet, or its calibration has not arrived
-            return
-        if self.camera.pose is None or self.tof.pose is None:
+        if self.uncalibrated:
             self._fail("the camera calibration does not say where the cameras are (no pose)")
+            return
+        if not self.recent:
+            self.waiting = again  # no image with its calibration and a cloud yet
             return
         if not s.looked:
             if s.request.cue == "gesture" and s.pointing is None:
@@ -336,22 +344,23 @@ class OasNode:
                         view.pan,
                         view.tilt,
                     )
+                s.steady = view.stamp  # the looks before were taken on the way
             s.looked = True
-        assert self.image is not None
-        if s.looks and s.looks[-1][0] == self.image.stamp:
-            self.waiting = again  # the same image again (a gesture came in): wait for the next
+        now = self._view()
+        views = [
+            v for v in self.recent if v.stamp >= s.steady and (v.pan, v.tilt) == (now.pan, now.tilt)
+        ]
+        if len(views) < self.settings.looks:
+            self.waiting = again  # the head moved: wait for enough images from where it is
             return
-        view = self._view()
-        found = work(view)
-        if found is None:
-            return  # the work fired a trigger of its own
-        s.looks.append((self.image.stamp, found))
-        if len(s.looks) < self.settings.looks:
-            self.waiting = again
-            return
-        looks, s.looks = [look for _, look in s.looks], []
+        looks = []
+        for view in views:
+            found = work(view)
+            if found is None:
+                return  # the work fired a trigger of its own
+            looks.append(found)
         stable = search.persistent([[c.position for c in look] for look in looks])
-        self._decide(view, [looks[-1][i] for i in stable])
+        self._decide(now, [looks[-1][i] for i in stable])
 
     def _pointing(self, since: float) -> search.Pointing | None:
         recent = [g for g in self.gestures if g.stamp >= since - self.settings.gesture_recent]
@@ -362,17 +371,9 @@ class OasNode:
         d = g.direction.to_numpy()
         return search.Pointing(g.origin.to_numpy(), d / np.linalg.norm(d))
 
-    @property
-    def camera(self) -> CameraInfo | None:
-        """The calibration of the newest image."""
-        return self.infos.get(self.image.stamp) if self.image is not None else None
-
     def _view(self) -> View:
-        """The newest look (the node checked the calibration has poses before)."""
-        assert self.image and self.camera and self.cloud and self.tof
-        view = view_of(self.image, self.camera, self.cloud, self.tof)
-        assert view is not None
-        return view
+        """The newest look (there is one once :meth:`_look` went past its first check)."""
+        return self.recent[-1]
 
     def _roi(self, view: View) -> vision.Box | None:
         s = self.search

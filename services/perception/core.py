@@ -36,6 +36,8 @@ GATE = 40.0
 MISSES = 5
 #: Speed (pixels per frame) under which a hand counts as held still.
 STILL = 2.0
+#: Frames per second the trajectory models are drawn at (the camera's rate).
+FRAME_RATE = 15.0
 
 
 @dataclass
@@ -86,14 +88,14 @@ class Perception:
     ) -> Seen:
         """One colour image (and the look it was taken with, for 3D); ``objects`` are the
         known objects and their world positions, for the context area."""
-        dt = 1.0 / 15.0 if self.stamp is None or stamp <= self.stamp else stamp - self.stamp
+        dt = 1.0 / FRAME_RATE if self.stamp is None or stamp <= self.stamp else stamp - self.stamp
         self.stamp = stamp
         face, hands = face_and_hands(self.segmenter.blobs(image))
         self._follow(hands, dt)
         known = _in_image(objects or [], view)
         gesture = Gesture(stamp=stamp, frame="world", kind="none", confidence=0.0, person=0)
         for track in self.tracks:
-            if self._trajectory(track, face, known) is not None:
+            if self._trajectory(track, face, known, dt * FRAME_RATE) is not None:
                 gesture = self._gesture(stamp, track, face, view)
         faces = [_face(face, view)] if face is not None else []
         return Seen(
@@ -132,13 +134,18 @@ class Perception:
                 self._next_id += 1
 
     def _trajectory(
-        self, track: Track, face: Blob | None, known: list[tuple[str, tuple[float, float]]]
+        self,
+        track: Track,
+        face: Blob | None,
+        known: list[tuple[str, tuple[float, float]]],
+        frames: float,
     ) -> Recognition | None:
-        """Feed the track's last step to its recogniser; hold or release its gesture."""
+        """Feed the track's last step (over ``frames`` model frames) to its recogniser;
+        hold or release its gesture."""
         position = track.tracker.position
         step = np.subtract(position, track.last)
         track.last = position
-        speed = float(np.hypot(*step))
+        speed = float(np.hypot(*step)) / frames
         turn = 0.0
         if speed > 1.0:
             heading = float(np.arctan2(step[1], step[0]))
@@ -146,7 +153,7 @@ class Perception:
                 turn = float(np.angle(np.exp(1j * (heading - track.heading))))
             track.heading = heading
         direction = _direction(face, position)
-        found = track.recognizer.update(speed, turn, position, direction, known)
+        found = track.recognizer.update(speed, turn, position, direction, known, frames)
         if speed > STILL:
             track.pointing = None
         if found is not None and found.model == "pointing" and _raised(face, position):

@@ -79,7 +79,10 @@ POINTING = TrajectoryModel(
 WAVING = TrajectoryModel("waving", speed=np.ones(16), turn=np.tile([0.0, 0.0, 0.0, np.pi], 4))
 #: A hand carried along without stopping (walking, reaching, putting down).
 MOVING = TrajectoryModel("moving", speed=np.ones(16), turn=np.zeros(16))
-MODELS = (POINTING, WAVING, MOVING)
+#: A hand at rest.  With it the moving models need no amplitudes near zero, which would
+#: explain a pointing hand's hold as well as the pointing model does.
+RESTING = TrajectoryModel("resting", speed=np.zeros(16), turn=np.zeros(16))
+MODELS = (POINTING, WAVING, MOVING, RESTING)
 
 
 @dataclass(frozen=True)
@@ -115,7 +118,7 @@ class TrajectoryRecognizer:
     def __init__(
         self,
         models: tuple[TrajectoryModel, ...] = MODELS,
-        samples: int = 600,
+        samples: int = 2000,
         window: int = 10,
         threshold: float = 0.35,
         p_symb: tuple[float, float] = (1.0, 0.6),
@@ -131,7 +134,7 @@ class TrajectoryRecognizer:
         self.t_o = t_o
         self.sigma = sigma
         self.rng = np.random.default_rng(seed)
-        self.history: deque[tuple[float, float]] = deque(maxlen=window)
+        self.history: deque[tuple[float, float, float]] = deque(maxlen=window)
         self.model = np.zeros(samples, int)
         self.phase = np.zeros(samples)
         self.amplitude = np.ones(samples)
@@ -146,7 +149,7 @@ class TrajectoryRecognizer:
         k = len(which)
         self.model[which] = self.rng.integers(0, len(self.models), k)
         self.phase[which] = self.rng.uniform(0.0, 3.0, k)
-        self.amplitude[which] = np.exp(self.rng.uniform(np.log(0.5), np.log(12.0), k))
+        self.amplitude[which] = np.exp(self.rng.uniform(np.log(1.5), np.log(12.0), k))
         self.rate[which] = self.rng.uniform(0.6, 1.6, k)
         self.bound[which] = -1
 
@@ -157,20 +160,27 @@ class TrajectoryRecognizer:
         hand: tuple[float, float] | None = None,
         direction: float | None = None,
         objects: list[tuple[str, tuple[float, float]]] | None = None,
+        frames: float = 1.0,
     ) -> Recognition | None:
-        """One frame: the hand's speed (pixels) and change of direction (radians).
+        """One measurement: the hand's speed (pixels per model frame) and change of
+        direction (radians) over the last ``frames`` model frames (more than one when
+        the camera skipped images).
 
         ``hand``, ``direction`` (image angle, radians) and ``objects`` (id and image
         position of the known objects) feed the context area.  Returns the gesture when
-        one is recognised in this frame.
+        one is recognised by this measurement.
         """
-        self.history.append((speed, turn))
+        self.history.append((speed, turn, frames))
         # predict: move on at each sample's rate, scales drift
-        self.phase += self.rate + self.rng.normal(0.0, 0.1, self.n)
-        self.amplitude *= np.exp(self.rng.normal(0.0, 0.05, self.n))
+        self.phase += self.rate * frames + self.rng.normal(0.0, 0.1, self.n)
+        self.amplitude = np.clip(
+            self.amplitude * np.exp(self.rng.normal(0.0, 0.05, self.n)), 1.5, 12.0
+        )
         self.rate = np.clip(self.rate + self.rng.normal(0.0, 0.03, self.n), 0.5, 2.0)
         lengths = np.array([m.length for m in self.models])[self.model]
-        self._seed_samples(np.flatnonzero(self.phase >= lengths))
+        # a sample that ran past its model's end is at the end for this measurement (a
+        # skipped image moves it two frames at once); it starts afresh after resampling
+        self.phase = np.minimum(self.phase, lengths - 1e-6)
         likelihood = self._likelihood(lengths)
         self._bind(hand, direction, objects or [])
         with_context = np.array([m.context is not None for m in self.models])[self.model]
@@ -180,15 +190,17 @@ class TrajectoryRecognizer:
         self.weights = weights / total if total > 0 else np.full(self.n, 1.0 / self.n)
         ends = self.phase >= 0.9 * lengths
         recognised = self._recognised(ends)
-        self._resample()
+        self._resample(frames)
         return recognised
 
     def _likelihood(self, lengths: Vector) -> Vector:
         """p(z | s): the last measurements against each sample's scaled model."""
-        history = np.array(self.history)  # oldest first
+        history = list(self.history)  # oldest first
         error = np.zeros(self.n)
-        for back, (z_speed, z_turn) in enumerate(reversed(history)):
+        back = 0.0  # model frames between the newest measurement and this one
+        for z_speed, z_turn, frames in reversed(history):
             at = self.phase - self.rate * back
+            back += frames
             for index, model in enumerate(self.models):
                 mine = self.model == index
                 where = np.clip(at[mine], 0.0, model.length - 1)
@@ -250,12 +262,14 @@ class TrajectoryRecognizer:
             best = Recognition(model.name, p_end, found, share)
         return best
 
-    def _resample(self) -> None:
-        """Systematic resampling; a tenth of the set starts afresh."""
+    def _resample(self, frames: float) -> None:
+        """Systematic resampling; a tenth of the set starts afresh each model frame."""
         positions = (self.rng.random() + np.arange(self.n)) / self.n
         picked = np.minimum(np.searchsorted(np.cumsum(self.weights), positions), self.n - 1)
         for name in ("model", "phase", "amplitude", "rate", "bound"):
             setattr(self, name, getattr(self, name)[picked].copy())
-        fresh = self.rng.choice(self.n, self.n // 10, replace=False)
-        self._seed_samples(fresh)
+        lengths = np.array([m.length for m in self.models])[self.model]
+        ended = np.flatnonzero(self.phase >= lengths - 1e-3)
+        fresh = self.rng.choice(self.n, min(round(self.n * 0.1 * frames), self.n), replace=False)
+        self._seed_samples(np.union1d(ended, fresh))
         self.weights = np.full(self.n, 1.0 / self.n)

@@ -201,7 +201,7 @@ def test_brittas_blue_cup_two_regions_the_gesture_picks_one(start):
         britta.bus.spin_once(0.05)
         return any(g.kind == "pointing" for g in gestures)
 
-    wait_for(pointing, timeout=30, every=0.0)  # she points a few seconds into the scenario
+    wait_for(pointing, timeout=45, every=0.0)  # she points three times from 2 s on
     heads: list[CameraInfo] = []
     britta.bus.subscribe(britta.bus.key("sensors", "camera", "info"), CameraInfo, heads.append,
                          stream=True)  # fmt: skip
