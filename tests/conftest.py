@@ -59,10 +59,15 @@ def spinning(bus: Bus) -> Iterator[None]:
         thread.join(5)
 
 
+def service_table(name: str, module: str, *args: str) -> str:
+    """A ``[[service]]`` table of a system file."""
+    quoted = ", ".join(f'"{a}"' for a in args)
+    return f'[[service]]\nname = "{name}"\nmodule = "{module}"\nargs = [{quoted}]\n'
+
+
 def echo_service(name: str, *extra: str) -> str:
     """A ``[[service]]`` table running the test echo service."""
-    args = ", ".join(f'"{a}"' for a in ("--name", name, *extra))
-    return f'[[service]]\nname = "{name}"\nmodule = "tests.services.echo"\nargs = [{args}]\n'
+    return service_table(name, "tests.services.echo", "--name", name, *extra)
 
 
 class System:

@@ -80,7 +80,7 @@ class Settings:
     looks : int
         The newest images from where the head stands that a candidate must be seen in,
         at the same place, to count (a passing person's parallax leaves artefacts for a
-        frame or two, objects stay).
+        frame, objects stay).
     no_images : float
         Wall seconds without any camera image after which a request fails.
     query_timeout : float
@@ -92,7 +92,7 @@ class Settings:
     turn_wait: float = 3.0
     ncc_threshold: float = 0.75
     roi_size: float = 0.5
-    looks: int = 3
+    looks: int = 2
     no_images: float = 5.0
     query_timeout: float = 2.0
 

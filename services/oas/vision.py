@@ -120,22 +120,33 @@ def find_template(
 
 
 def segment(bgr: Image, box: Box, iterations: int = 4, seed: int = 0) -> Mask:
-    """The object inside ``box`` separated from its background by GrabCut."""
+    """The object inside ``box`` separated from its background by GrabCut.
+
+    GrabCut learns the background from the pixels around the box: a margin of the box's
+    own size on each side is enough, and the cut runs on that part of the image only.
+    """
+    height, width = bgr.shape[:2]
+    area = Box(box.u - box.width, box.v - box.height, 3 * box.width, 3 * box.height)
+    area = area.clipped(width, height)
     cv2.setRNGSeed(seed)  # GrabCut's Gaussian mixtures start from random samples
-    mask = np.zeros(bgr.shape[:2], np.uint8)
+    part = np.zeros((area.height, area.width), np.uint8)
     background = np.zeros((1, 65), np.float64)
     foreground = np.zeros((1, 65), np.float64)
-    rect = (box.u, box.v, box.width, box.height)
+    rect = (box.u - area.u, box.v - area.v, box.width, box.height)
     cv2.grabCut(
-        np.ascontiguousarray(bgr),
-        mask,
+        np.ascontiguousarray(area.crop(bgr)),
+        part,
         rect,
         background,
         foreground,
         iterations,
         cv2.GC_INIT_WITH_RECT,
     )
-    return (mask == cv2.GC_FGD) | (mask == cv2.GC_PR_FGD)
+    mask = np.zeros((height, width), bool)
+    mask[area.v : area.v + area.height, area.u : area.u + area.width] = (part == cv2.GC_FGD) | (
+        part == cv2.GC_PR_FGD
+    )
+    return mask
 
 
 def pointing_roi(hand: tuple[float, float], direction: tuple[float, float], reach: float,

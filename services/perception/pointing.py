@@ -183,9 +183,12 @@ class TrajectoryRecognizer:
         self.phase = np.minimum(self.phase, lengths - 1e-6)
         likelihood = self._likelihood(lengths)
         self._bind(hand, direction, objects or [])
-        with_context = np.array([m.context is not None for m in self.models])[self.model]
+        # P_symb favours the samples that hold an object over those of the same model that
+        # hold none; a model none of whose samples holds one (no known object in reach:
+        # the seed's case of an unknown object) is left as it is
+        bound_models = np.unique(self.model[self.bound >= 0])
         factor = np.where(self.bound >= 0, self.p_symb[0], self.p_symb[1])
-        weights = likelihood * np.where(with_context, factor, 1.0)
+        weights = likelihood * np.where(np.isin(self.model, bound_models), factor, 1.0)
         total = float(weights.sum())
         self.weights = weights / total if total > 0 else np.full(self.n, 1.0 / self.n)
         ends = self.phase >= 0.9 * lengths
@@ -233,7 +236,10 @@ class TrajectoryRecognizer:
                 angle = float(np.angle(np.exp(1j * (np.arctan2(dv, du) - direction))))
                 if np.hypot(du, dv) <= radius and start <= angle <= end:
                     inside.append(object_id)
-            free = np.flatnonzero((self.model == index) & (self.bound < 0))
+            # only once the gesture is half done does the direction say where it goes
+            free = np.flatnonzero(
+                (self.model == index) & (self.bound < 0) & (self.phase >= model.length / 2)
+            )
             if not inside or not len(free):
                 continue
             for object_id in inside:

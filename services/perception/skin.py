@@ -86,14 +86,16 @@ class SkinSegmenter:
 def face_and_hands(blobs: list[Blob], reach: float = 6.0) -> tuple[Blob | None, list[Blob]]:
     """The face and up to two hands among the skin blobs.
 
-    The face is the highest of the blobs at least 40 % the size of the largest; a hand is
+    The face is the largest blob, and of blobs within 20 % of its size the highest (a
+    hand waved beside the head can be as high, but at the distances of a conversation it
+    is smaller than the face); a hand is
     a smaller blob within ``reach`` face widths of it sideways and not above its top, at
     least a tenth of its size.  Without a face there are no hands: a skin-coloured speck
     on the table has no arm.
     """
     if not blobs:
         return None, []
-    large = [b for b in blobs if b.area >= 0.4 * blobs[0].area]
+    large = [b for b in blobs if b.area >= 0.8 * blobs[0].area]
     face = min(large, key=lambda b: b.box.v)
     side = reach * max(face.box.width, 1)
     hands = [

@@ -26,26 +26,20 @@ from common.messages.sensors import CameraInfo
 from common.messages.system import SystemState
 from services.sensors.__main__ import load_scenario
 from services.sensors.core import object_base
-from tests.conftest import ROOT, System, wait_for
+from tests.conftest import ROOT, System, service_table, wait_for
 
 SCENARIOS = ROOT / "deploy" / "scenarios"
 SERVICES = ("sensors", "scene_model", "perception", "oas", "dialog")
 
 
 def services(scenario: str, db: Path) -> str:
-    def table(name: str, *args: str) -> str:
-        quoted = ", ".join(f'"{a}"' for a in args)
-        return f'[[service]]\nname = "{name}"\nmodule = "services.{name}"\nargs = [{quoted}]\n'
-
-    return "\n".join(
-        [
-            table("sensors", "--scenario", str(SCENARIOS / f"{scenario}.toml")),
-            table("scene_model", "--db", str(db)),
-            table("perception"),
-            table("oas", "--gesture-wait", "1.0"),
-            table("dialog"),
-        ]
-    )
+    """The object system of ``make up`` on a scenario, its memory in ``db``."""
+    args = {
+        "sensors": ("--scenario", str(SCENARIOS / f"{scenario}.toml")),
+        "scene_model": ("--db", str(db)),
+        "oas": ("--gesture-wait", "1.0"),
+    }
+    return "\n".join(service_table(n, f"services.{n}", *args.get(n, ())) for n in SERVICES)
 
 
 class User:
