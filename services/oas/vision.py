@@ -74,7 +74,7 @@ def regions(mask: Mask, min_area: int = 12) -> list[Region]:
 
 def dominant_hsi(bgr: Image, mask: Mask) -> Hsi:
     """The median colour of the masked pixels."""
-    values = hsi(bgr)[mask]
+    values = hsi(bgr[mask])  # the masked pixels only
     if len(values) == 0:
         raise ValueError("the mask selects no pixel")
     # the circular median of hue: rotate so the hues do not wrap around 0

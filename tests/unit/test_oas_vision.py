@@ -47,7 +47,8 @@ def test_hsi_of_pure_colours():
     values = vision.hsi(bgr)[0]
     np.testing.assert_allclose(values[:3, 0], [0.0, 120.0, 240.0], atol=1e-6)
     np.testing.assert_allclose(values[:3, 1], 1.0)
-    assert values[3, 1] == pytest.approx(0.0) and values[3, 2] == pytest.approx(128 / 255)
+    assert values[3, 1] == pytest.approx(0.0, abs=1e-6)
+    assert values[3, 2] == pytest.approx(128 / 255, abs=1e-6)
 
 
 def test_blue_attention_finds_the_blue_cup_and_names_its_colour(world):
