@@ -14,7 +14,11 @@ direction the gesture takes.
 Pointing at known objects (seed eq. 1): a sample of a model with a context area (a circle
 segment of radius c_r between the angles c_α and c_β around the pointing direction) binds
 one of the objects inside it, at random when there are several, and keeps it; its weight
-is multiplied by P_symb = 1.0 when it holds an object and 0.6 when not.  On recognition
+is multiplied by P_symb, how well its object fits the context area: 1.0 on the pointing
+direction, falling to 0.6 at the area's edge, and 0.6 for no object (or one the area has
+left).  With several objects in the area the one the hand points at most nearly wins;
+a model none of whose samples holds an object is not weighed at all (the seed's case of a
+previously unknown object).  On recognition
 the object whose samples carry more than T_O = 30 % of the end probability is the one
 pointed at.
 
@@ -182,12 +186,13 @@ class TrajectoryRecognizer:
         # skipped image moves it two frames at once); it starts afresh after resampling
         self.phase = np.minimum(self.phase, lengths - 1e-6)
         likelihood = self._likelihood(lengths)
-        self._bind(hand, direction, objects or [])
+        fits = self._bind(hand, direction, objects or [])
         # P_symb favours the samples that hold an object over those of the same model that
         # hold none; a model none of whose samples holds one (no known object in reach:
         # the seed's case of an unknown object) is left as it is
         bound_models = np.unique(self.model[self.bound >= 0])
-        factor = np.where(self.bound >= 0, self.p_symb[0], self.p_symb[1])
+        fit = np.append(fits, self.p_symb[1])  # the last entry for the unbound (index -1)
+        factor = fit[self.bound]
         weights = likelihood * np.where(np.isin(self.model, bound_models), factor, 1.0)
         total = float(weights.sum())
         self.weights = weights / total if total > 0 else np.full(self.n, 1.0 / self.n)
@@ -222,10 +227,15 @@ class TrajectoryRecognizer:
         hand: tuple[float, float] | None,
         direction: float | None,
         objects: list[tuple[str, tuple[float, float]]],
-    ) -> None:
-        """Bind the samples of context models to an object in their context area."""
+    ) -> NDArray[np.float64]:
+        """Bind the samples of context models to an object in their context area; returns
+        how well each known object fits the area now, by index into ``objects_``: P_symb
+        falls from ``p_symb[0]`` on the pointing direction to ``p_symb[1]`` at the area's
+        edge and outside it (the seed's "how good the bound object fits the expected
+        spatial context")."""
         if hand is None or direction is None or not objects:
-            return
+            return np.full(len(self.objects_), self.p_symb[1])
+        fits: dict[str, float] = {}
         for index, model in enumerate(self.models):
             if model.context is None:
                 continue
@@ -236,6 +246,10 @@ class TrajectoryRecognizer:
                 angle = float(np.angle(np.exp(1j * (np.arctan2(dv, du) - direction))))
                 if np.hypot(du, dv) <= radius and start <= angle <= end:
                     inside.append(object_id)
+                    edge = end if angle >= 0 else -start
+                    share = abs(angle) / edge if edge > 0 else 0.0
+                    fit = self.p_symb[0] - share * (self.p_symb[0] - self.p_symb[1])
+                    fits[object_id] = max(fits.get(object_id, 0.0), fit)
             # only once the gesture is half done does the direction say where it goes
             free = np.flatnonzero(
                 (self.model == index) & (self.bound < 0) & (self.phase >= model.length / 2)
@@ -247,6 +261,10 @@ class TrajectoryRecognizer:
                     self.objects_.append(object_id)
             picks = self.rng.integers(0, len(inside), len(free))
             self.bound[free] = [self.objects_.index(inside[p]) for p in picks]
+        for object_id in fits:
+            if object_id not in self.objects_:
+                self.objects_.append(object_id)
+        return np.array([fits.get(o, self.p_symb[1]) for o in self.objects_])
 
     def _recognised(self, ends: NDArray[np.bool_]) -> Recognition | None:
         best: Recognition | None = None

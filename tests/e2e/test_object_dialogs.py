@@ -19,7 +19,8 @@ import pytest
 
 from common.bus import Bus
 from common.messages.dialog import Reply, Utterance
-from common.messages.oas import OasState
+from common.messages.error import Error
+from common.messages.oas import OasRequest, OasState
 from common.messages.perception import Gesture
 from common.messages.scene import Match, SceneObjectBody, SceneObjects, SceneQuery
 from common.messages.sensors import CameraInfo
@@ -215,3 +216,25 @@ def test_make_up_default_world_grounds_the_blue_cup(start):
     assert (reply.act, reply.text) == ("confirm", "OK, this is your blue cup. I will remember it.")
     [cup] = thomas.stored(type="cup")
     assert near(cup, "default", "cup-blue") and cup.owner == "Thomas"
+
+
+def test_bad_requests_are_refused_with_an_error_and_the_system_goes_on(start):
+    _, anna = start("oas-no-gesture", "Anna")
+    errors: list[Error] = []
+    anna.bus.subscribe(anna.bus.key("oas", "error"), Error, errors.append, stream=False)
+    stray = anna.bus.publisher(anna.bus.key("oas", "request"), stream=False)
+    stray.wait_for_subscribers(5.0)
+    stray.put(OasRequest(stamp=time.time(), id="stray-1", kind="describe", episode="nobody",
+                         colour="red"))  # fmt: skip
+    stray.put_bytes(b"<oas:OasRequest xmlns:oas='urn:hri:oas:1'><!ENTITY x 'y'></oas:OasRequest>")
+
+    def two() -> bool:
+        anna.bus.spin_once(0.05)
+        return len(errors) >= 2
+
+    wait_for(two, timeout=10, every=0.0)
+    assert errors[0].corr == "stray-1" and "no request nobody" in errors[0].reason
+    assert errors[1].code != "internal"
+    refused = anna.say("forget it")  # nothing running: the dialog just says so
+    assert refused.act == "inform"
+    assert anna.say("The blue cup is mine").act == "confirm"  # the OAS still works
