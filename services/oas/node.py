@@ -359,6 +359,11 @@ class OasNode:
             if found is None:
                 return  # the work fired a trigger of its own
             looks.append(found)
+        log.info(
+            "candidates in the last %d images: %s",
+            len(looks),
+            " / ".join(" ".join(_where(c.position) for c in look) or "-" for look in looks),
+        )
         stable = search.persistent([[c.position for c in look] for look in looks])
         self._decide(now, [looks[-1][i] for i in stable])
 
@@ -576,6 +581,10 @@ def _overlap(a: vision.Box, b: vision.Box) -> float:
     inter = max(u1 - u0, 0) * max(v1 - v0, 0)
     union = a.width * a.height + b.width * b.height - inter
     return inter / union if union else 0.0
+
+
+def _where(position: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x:.2f}" for x in position) + ")"
 
 
 def _plural(request: OasRequest) -> str:

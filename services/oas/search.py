@@ -160,7 +160,7 @@ def choose(
     return indices
 
 
-def persistent(looks: list[list[Vector]], within: float = 0.05) -> list[int]:
+def persistent(looks: list[list[Vector]], within: float = 0.1) -> list[int]:
     """The candidates of the last look that every earlier look shows within ``within``
     metres, by index: what stays is an object, what comes and goes is not."""
     if not looks:
