@@ -15,7 +15,8 @@ outcome as the next trigger (seed Fig. 5):
 
 Before it looks, the OAS waits for the pointing gesture the words announce, follows the
 ray to the surface it meets and turns the camera there (``sensors/camera/command``), and
-then waits for an image taken from the new direction.  Waits are measured in sensor
+then waits for images taken from the new direction; once alert again it turns the camera
+back to where it looked before, at the user.  Waits are measured in sensor
 time (the stamps of the camera images), so a recording replays the same way; a wall-clock
 guard fails a request when no images arrive at all.
 """
@@ -122,6 +123,7 @@ class Search:
     looked: bool = False  # the gesture is in and the camera points where it should
     turned: tuple[float, float] | None = None  # the head's commanded pan, tilt
     turn_started: float = 0.0  # sensor time of the command
+    returned: tuple[float, float] = (0.0, 0.0)  # where the head looked before: the user
     steady: float = float("-inf")  # sensor time from which the head stands where it looks
     converted: dict[str, Converted] = field(default_factory=dict)  # colour words looked up
     view: np.ndarray | None = None  # the image patch of the object analysed
@@ -244,8 +246,15 @@ class OasNode:
             self.outputs[topic].put(message)
         log.info("%s → %s", trigger.value, self.machine.state.value)
         if self.machine.state is State.OBJ_ALERT:
+            if self.search is not None and self.search.turned is not None:
+                self._turn(*self.search.returned)  # look back at the user
             self.search = None
         self._enter(self.machine.state)
+
+    def _turn(self, pan: float, tilt: float) -> None:
+        command = CameraCommand(stamp=self.now, id=self.bus.request_id(), pan=pan, tilt=tilt)
+        self.head.put(command)
+        log.info("turning the camera to pan %.3f, tilt %.3f", pan, tilt)
 
     def _enter(self, state: State) -> None:
         work = {
@@ -321,16 +330,9 @@ class OasNode:
             if s.target is not None and not view.sees(s.target, margin=0.2):
                 if s.turned is None:
                     s.turned = search.look_at(view.pose[:3, 3], s.target)
-                    self.head.put(
-                        CameraCommand(
-                            stamp=self.now,
-                            id=self.bus.request_id(),
-                            pan=s.turned[0],
-                            tilt=s.turned[1],
-                        )
-                    )
+                    s.returned = (view.pan, view.tilt)
+                    self._turn(*s.turned)
                     s.turn_started = self.now
-                    log.info("turning the camera to pan %.3f, tilt %.3f", *s.turned)
                     self.waiting = again
                     return
                 reached = abs(view.pan - s.turned[0]) < 0.01 and abs(view.tilt - s.turned[1]) < 0.01

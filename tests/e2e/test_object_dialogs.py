@@ -206,8 +206,19 @@ def test_brittas_blue_cup_two_regions_the_gesture_picks_one(start):
     assert near(cup, "britta-blue-cups", "cup-blue-1", within=0.1)
     assert (cup.owner, cup.symbolic.colour) == ("Britta", "blue")
     assert cup.visual is not None and cup.visual.views and cup.visual.hsi is not None
-    britta.bus.spin_once(0.5)
-    assert heads and heads[-1].tilt is not None and heads[-1].tilt < -0.2  # it looked down there
+    assert any(h.tilt is not None and h.tilt < -0.2 for h in heads)  # it looked down there
+    wait_for(lambda: (britta.bus.spin_once(0.05), heads[-1].tilt > -0.1)[1], timeout=5, every=0.0)
+    # and back at her; she points at it again a few seconds later: now it is known and
+    # found by its view
+    gestures.clear()
+    wait_for(lambda: not pointing(), timeout=15, every=0.0)
+    wait_for(pointing, timeout=15, every=0.0)
+    before = len(britta.visited())
+    again = britta.say("This is my cup")
+    assert again.act == "confirm"
+    assert britta.visited()[before:][:3] == ["IA", "ObjDet", "ObjStor"]  # NCC, not colour
+    [same] = britta.stored(type="cup")
+    assert same.id == cup.id and near(same, "britta-blue-cups", "cup-blue-1", within=0.1)
 
 
 def test_make_up_default_world_grounds_the_blue_cup(start):
