@@ -174,6 +174,9 @@ class OasNode:
                 self._cancel(request)
             elif request.kind == "describe":
                 self._describe(request)
+            elif self.machine.episode is not None:
+                running = self.machine.episode.request.id
+                raise InvalidTrigger(f"the OAS is busy with request {running}")
             else:
                 self.search = Search(request, self.now)
                 self.fire(Trigger.REQUEST, request=request)
