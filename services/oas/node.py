@@ -79,9 +79,9 @@ class Settings:
     roi_size : float
         Width of the region of interest around the pointed-at place, metres.
     looks : int
-        The newest images from where the head stands that a candidate must be seen in,
-        at the same place, to count (a passing person's parallax leaves artefacts for a
-        frame, objects stay).
+        The newest images from where the head stands; a candidate must be seen at the
+        same place in most of them to count (a passing person's parallax leaves
+        artefacts for a frame, and a noisy frame can miss an object).
     no_images : float
         Wall seconds without any camera image after which a request fails.
     query_timeout : float
@@ -93,7 +93,7 @@ class Settings:
     turn_wait: float = 3.0
     ncc_threshold: float = 0.75
     roi_size: float = 0.5
-    looks: int = 2
+    looks: int = 3
     no_images: float = 5.0
     query_timeout: float = 2.0
 
@@ -370,7 +370,7 @@ class OasNode:
             " / ".join(" ".join(_where(c.position) for c in look) or "-" for look in looks),
         )
         stable = search.persistent([[c.position for c in look] for look in looks])
-        self._decide(now, [looks[-1][i] for i in stable])
+        self._decide(now, [looks[look][i] for look, i in stable])
 
     def _pointing(self, since: float) -> search.Pointing | None:
         recent = [g for g in self.gestures if g.stamp >= since - self.settings.gesture_recent]

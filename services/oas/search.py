@@ -160,14 +160,22 @@ def choose(
     return indices
 
 
-def persistent(looks: list[list[Vector]], within: float = 0.1) -> list[int]:
-    """The candidates of the last look that every earlier look shows within ``within``
-    metres, by index: what stays is an object, what comes and goes is not."""
-    if not looks:
-        return []
-    last, earlier = looks[-1], looks[:-1]
-    return [
-        i
-        for i, p in enumerate(last)
-        if all(any(np.linalg.norm(p - q) <= within for q in look) for look in earlier)
+def persistent(
+    looks: list[list[Vector]], within: float = 0.1, least: int | None = None
+) -> list[tuple[int, int]]:
+    """The places seen in at least ``least`` of the looks (default: a majority), each as
+    (look, index) of its newest sighting: what stays is an object, what comes for one image
+    (a passing person's parallax) or goes for one (a noisy frame) does not count."""
+    need = least if least is not None else len(looks) // 2 + 1
+    seen: list[tuple[int, int]] = []  # newest sighting of each place, newest look first
+    for look in range(len(looks) - 1, -1, -1):
+        for index, p in enumerate(looks[look]):
+            if not any(np.linalg.norm(p - looks[k][i]) <= within for k, i in seen):
+                seen.append((look, index))
+    count = [
+        sum(any(np.linalg.norm(looks[k][i] - q) <= within for q in look) for look in looks)
+        for k, i in seen
     ]
+    return sorted(
+        (s for s, c in zip(seen, count, strict=True) if c >= need), key=lambda s: (-s[0], s[1])
+    )

@@ -127,9 +127,15 @@ def test_choose_by_relation_and_by_pointing(world):
     assert search.choose(reds, view, target=reds[0] + np.array([0.0, 0.0, 1.0])) == []
 
 
-def test_only_what_every_look_shows_persists():
-    cup, ghost = np.array([2.0, 0.3, 0.8]), np.array([3.3, -1.0, 1.4])
-    looks = [[cup], [cup + 0.01, ghost], [ghost, cup - 0.01]]
-    assert search.persistent(looks) == [1]
-    assert search.persistent([[cup], []]) == [] and search.persistent([]) == []
-    assert search.persistent([[cup, ghost]]) == [0, 1]
+def test_what_most_looks_show_persists():
+    cup, ghost, far = (
+        np.array([2.0, 0.3, 0.8]),
+        np.array([3.3, -1.0, 1.4]),
+        np.array([2.3, 0.8, 0.8]),
+    )
+    # the ghost comes for one image, the far cup is missed in one: a majority of three decides
+    looks = [[cup, far], [cup + 0.01, ghost], [far, cup - 0.01]]
+    assert search.persistent(looks) == [(2, 0), (2, 1)]
+    assert search.persistent(looks, least=3) == [(2, 1)]
+    assert search.persistent([[cup], [cup + 0.02, far]]) == [(1, 0)]  # two looks: both
+    assert search.persistent([]) == [] and search.persistent([[cup, ghost]]) == [(0, 0), (0, 1)]
