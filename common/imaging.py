@@ -47,8 +47,8 @@ def hsi(bgr: Image) -> NDArray[np.float32]:
     """HSI of every pixel, ``(..., 3)``: hue in degrees [0, 360), saturation and
     intensity in [0, 1] (intensity the mean of R, G, B; saturation 1 − min / mean).
 
-    In float32 throughout, which is 2.6 times as fast as float64 on a camera image and
-    differs from it by less than 0.002° of hue.
+    In float32 throughout: the OAS and perception convert whole camera images, and float64
+    precision buys nothing for 8-bit pixels.
     """
     one = np.float32(1.0)
     rgb = bgr[..., ::-1].astype(np.float32) * np.float32(1 / 255)

@@ -117,9 +117,7 @@ class Search:
     templates: list[tuple[str, np.ndarray]] = field(default_factory=list)
     pointing: search.Pointing | None = None
     target: np.ndarray | None = None  # the place the pointing ray meets
-    candidates: list[Candidate] = field(default_factory=list)
     chosen: Candidate | None = None
-    stored: SceneObjectBody | None = None  # the known object detected (for an update)
     looked: bool = False  # the gesture is in and the camera points where it should
     turned: tuple[float, float] | None = None  # the head's commanded pan, tilt
     turn_started: float = 0.0  # sensor time of the command
@@ -399,7 +397,6 @@ class OasNode:
         keep = search.choose(
             [c.position for c in candidates], view, relation=s.request.relation, target=s.target
         )
-        s.candidates = [candidates[i] for i in keep] if keep else candidates
         if len(keep) == 1:
             s.chosen = candidates[keep[0]]
             self.fire(Trigger.FOUND, **({"object": s.chosen.object} if s.chosen.object else {}))

@@ -8,7 +8,6 @@ The image operations of the Object Attention System (seed lines 7553–7795, 840
 - :func:`find_template` searches stored views of a known object by normalised
   cross-correlation (the seed's NCC recogniser, in a region of interest);
 - :func:`segment` separates a many-coloured object from its background with GrabCut;
-- :func:`pointing_roi` is the box in front of the hand along the pointing direction.
 
 Pure functions of arrays: numpy and OpenCV, no bus.
 """
@@ -147,16 +146,3 @@ def segment(bgr: Image, box: Box, iterations: int = 4, seed: int = 0) -> Mask:
         part == cv2.GC_PR_FGD
     )
     return mask
-
-
-def pointing_roi(hand: tuple[float, float], direction: tuple[float, float], reach: float,
-                 size: float) -> Box:  # fmt: skip
-    """The square region of interest ``reach`` pixels in front of the hand along the image
-    direction of the pointing ray, ``size`` pixels wide (seed: the context area)."""
-    d = np.asarray(direction, dtype=float)
-    norm = float(np.linalg.norm(d))
-    if norm == 0:
-        raise ValueError("the pointing direction is zero")
-    cu, cv = (float(x) for x in np.asarray(hand, dtype=float) + d / norm * reach)
-    half = size / 2
-    return Box(round(cu - half), round(cv - half), round(size), round(size))

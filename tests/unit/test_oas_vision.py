@@ -117,10 +117,3 @@ def test_dominant_hue_averages_round_zero():
     seen = vision.dominant_hsi(reds, np.ones((1, 2), bool))
     assert seen.h < 10 or seen.h > 350
     assert CONVERTER.to_symbolic("colour", Hsi(h=seen.h, s=seen.s, i=0.5)).symbolic == "red"
-
-
-def test_pointing_roi_lies_ahead_of_the_hand():
-    box = vision.pointing_roi((100.0, 120.0), (3.0, 4.0), reach=50.0, size=40.0)
-    assert box.centre == pytest.approx((130.0, 160.0))
-    with pytest.raises(ValueError, match="direction is zero"):
-        vision.pointing_roi((0.0, 0.0), (0.0, 0.0), 10, 10)
