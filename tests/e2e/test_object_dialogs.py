@@ -208,10 +208,15 @@ def test_brittas_blue_cup_two_regions_the_gesture_picks_one(start):
     assert cup.visual is not None and cup.visual.views and cup.visual.hsi is not None
     assert any(h.tilt is not None and h.tilt < -0.2 for h in heads)  # it looked down there
     wait_for(lambda: (britta.bus.spin_once(0.05), heads[-1].tilt > -0.1)[1], timeout=5, every=0.0)
+
     # and back at her; she points at it again a few seconds later: now it is known and
     # found by its view
+    def lowered() -> bool:  # the newest gesture says she no longer points
+        britta.bus.spin_once(0.05)
+        return bool(gestures) and gestures[-1].kind == "none"
+
+    wait_for(lowered, timeout=15, every=0.0)
     gestures.clear()
-    wait_for(lambda: not pointing(), timeout=15, every=0.0)
     wait_for(pointing, timeout=15, every=0.0)
     before = len(britta.visited())
     again = britta.say("This is my cup")
