@@ -303,6 +303,13 @@ def body_shape(stature: float, age_class: AgeClass = "adult", build: float = 1.0
 # -- joints -----------------------------------------------------------------------
 
 
+#: Angles a joint reports, by kind: a hinge's one real degree of freedom (its other two
+#: are held by the bands, not measured), all three of the others.
+REPORTED_ANGLES: MappingProxyType[JointKind, int] = MappingProxyType(
+    {"universal": 3, "hinge": 1, "elliptic": 3}
+)
+
+
 @dataclass(frozen=True)
 class JointSpec:
     """One joint: where the child hangs from its parent, its kind, limits and bands.
@@ -444,6 +451,28 @@ def joint_rotation(joint: JointSpec, angles: NDArray[np.float64]) -> Matrix:
         @ rotation_y(side * abduct)
         @ rotation_z(side * twist)
     )
+
+
+def flexion_sign(joint: JointSpec) -> float:
+    """+1 when the joint's flexion turns the part about its local +x, -1 about -x."""
+    return _FLEX_SIGN.get(joint.name.split("_")[0], 1.0)
+
+
+def joint_angles(joint: JointSpec, rotation: Matrix) -> NDArray[np.float64]:
+    """(flexion, abduction, twist) of the child's rotation in the parent frame, radians.
+
+    The inverse of :func:`joint_rotation`: with the rest rotation taken off, the rotation
+    is Rx(a) Ry(b) Rz(c), whose (0, 2) entry is sin b, (1, 2) and (2, 2) give a, (0, 0) and
+    (0, 1) give c.  Exact for |abduction| < 90°.
+    """
+    base = joint.name.split("_")[0]
+    side = joint.side if joint.side else 1
+    rest = _HANGING if base in ("shoulder", "hip") else np.eye(3)
+    m = rest.T @ rotation
+    a = np.arctan2(-m[1, 2], m[2, 2])
+    b = np.arcsin(np.clip(m[0, 2], -1.0, 1.0))
+    c = np.arctan2(-m[0, 1], m[0, 0])
+    return np.array([a * flexion_sign(joint), b / side, c / side])
 
 
 @dataclass

@@ -27,6 +27,7 @@ from common.arrays import Array
 from common.body import (
     JOINTS,
     PARTS,
+    REPORTED_ANGLES,
     BodyShape,
     Cylinder,
     body_shape,
@@ -693,12 +694,13 @@ def _body_truth(
                 pose=Pose.from_matrix(poses[name]),
             )
         )
-    dofs = {"universal": 3, "hinge": 1, "elliptic": 3}
     joints = [
         Joint(
             name=j.name,
             kind=j.kind,
-            angles=tuple(float(a) for a in frame.posture.angles_of(j.name)[: dofs[j.kind]]),
+            angles=tuple(
+                float(a) for a in frame.posture.angles_of(j.name)[: REPORTED_ANGLES[j.kind]]
+            ),
         )
         for j in JOINTS
     ]

@@ -1,0 +1,495 @@
+"""Body tracking: the VooDoo fit frame after frame, with start, loss and plausibility.
+
+:class:`BodyTracker` follows filterpy's shape: :meth:`~BodyTracker.predict` moves the
+model to where its parts' last motion takes it at the next stamp, and
+:meth:`~BodyTracker.update` fits it to an :class:`Observation` (the point cloud and the
+rays of the face and the hands in the tracker's frame) and returns an :class:`Estimate`.
+A person is found in the first cloud (:mod:`services.fusion.initial`); a track whose
+torso loses its support, or whose fit leaves a large residual, for several frames in a
+row is lost, and the next frame looks for a person afresh.  Each estimate carries the
+plausibility checker's verdict.
+
+:func:`observation_of` turns the documents (PointCloud, Face, Hand and their
+CameraInfo) into an observation, :func:`body_message` an estimate into a BodyModel and
+:func:`configured` a TrackerConfig into new :class:`Settings`: the quality parameters
+that flow up (seed Fig. 1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from common.body import PARTS, REPORTED_ANGLES, Matrix, transform
+from common.messages.body import BodyModel, Joint, Part, Plausibility
+from common.messages.config import TrackerConfig
+from common.messages.geometry import Pose
+from common.messages.perception import Face, Hand
+from common.messages.sensors import CameraInfo, PointCloud
+from services.fusion.icp import Criteria, Cues, Ray, fit
+from services.fusion.initial import Detection, find_person, initial_model
+from services.fusion.model import ArticulatedModel, rescaled
+from services.fusion.plausibility import Check, Measurements, PlausibilityChecker
+
+Array = NDArray[np.float64]
+FeatureKind = Literal["face", "hand"]
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Weights of the cues (seed §V: 3D points 1.0, face tracker 30, hand tracker 20)."""
+
+    points: float = 1.0
+    face: float = 30.0
+    hand: float = 20.0
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything the tracker is tuned by.
+
+    Attributes
+    ----------
+    criteria : Criteria
+        The fit's settings.
+    weights : Weights
+    first_iterations : int
+        Iterations of the first fit of a new person (from the key pose).
+    prediction : float
+        Share of a part's last motion carried into the next frame by :meth:`predict`
+        (0: start where the last frame ended, as the seed; 1: constant velocity).
+    lost_residual : float
+        A fit whose residual is above this (metres) is a miss.
+    lost_confidence : float
+        A fit whose torso confidence is below this is a miss.
+    lost_frames : int
+        Misses in a row after which the track is lost.
+    hand_gate : float
+        A hand ray farther than this (metres) from both hands is not used.
+    density : float
+        Points per steradian of the depth sensor (fx · fy): how many points a fully
+        visible part would get, for the confidence.
+    """
+
+    criteria: Criteria = field(default_factory=Criteria)
+    weights: Weights = field(default_factory=Weights)
+    first_iterations: int = 40
+    prediction: float = 0.5
+    lost_residual: float = 0.06
+    lost_confidence: float = 0.15
+    lost_frames: int = 5
+    hand_gate: float = 0.5
+    density: float = 182.0**2
+
+
+@dataclass(frozen=True)
+class Feature:
+    """A face or a hand seen in an image, as the ray from the camera through it."""
+
+    kind: FeatureKind
+    origin: Array
+    direction: Array
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One frame's measurements in the tracker's frame (z up from the floor).
+
+    ``viewpoint`` is the depth sensor's position (people are taken to face it when
+    found; the confidence counts on its point density).
+    """
+
+    stamp: float
+    points: Array
+    viewpoint: Array
+    features: tuple[Feature, ...] = ()
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The body after one frame's fit.
+
+    Attributes
+    ----------
+    stamp : float
+    person : int
+        Track id; a new person (after a loss) gets a new one.
+    model : ArticulatedModel
+        A copy of the fitted model: parts, poses, links.
+    angles : dict of str to ndarray (3,)
+    confidence : dict of str to float
+        Per part, in [0, 1]: its measured weight over the points a fully seen part gets.
+    support : dict of str to float
+        3D points that matched each part.
+    iterations : int
+    residual : float
+    lost : bool
+        The track is lost: the model is where it was last, not fitted.
+    check : Check
+        The plausibility checker's verdict.
+    """
+
+    stamp: float
+    person: int
+    model: ArticulatedModel
+    angles: dict[str, Array]
+    confidence: dict[str, float]
+    support: dict[str, float]
+    iterations: int
+    residual: float
+    lost: bool
+    check: Check
+
+
+class BodyTracker:
+    """Tracks one person's body (seed: VooDoo, §IV).
+
+    Attributes
+    ----------
+    model_ : ArticulatedModel or None
+        The current model; None before a person is found and after a loss.
+    person_ : int
+        Id of the current (or last) track.
+    found_ : Detection or None
+        How the current person was found (their measured head and shoulders).
+    """
+
+    def __init__(
+        self, settings: Settings | None = None, checker: PlausibilityChecker | None = None
+    ) -> None:
+        self.settings = settings or Settings()
+        self.checker = checker or PlausibilityChecker()
+        self.model_: ArticulatedModel | None = None
+        self.person_ = 0
+        self.found_: Detection | None = None
+        self._last: tuple[float, dict[str, Matrix]] | None = None
+        self._before: tuple[float, dict[str, Matrix]] | None = None
+        self._misses = 0
+
+    # -- the track --
+
+    def begin(self, model: ArticulatedModel, found: Detection | None = None) -> None:
+        """Track a person from ``model`` (a new track id)."""
+        self.model_ = model
+        self.found_ = found
+        self.person_ += 1
+        self._last = self._before = None
+        self._misses = 0
+
+    def predict(self, stamp: float) -> None:
+        """Move each part on by ``prediction`` of its motion over the last frame."""
+        if self.model_ is None or self._last is None or self._before is None:
+            return
+        (t1, now), (t0, before) = self._last, self._before
+        if t1 <= t0 or stamp <= t1:
+            return
+        share = self.settings.prediction * (stamp - t1) / (t1 - t0)
+        for name, pose in now.items():
+            if name in before and name in self.model_.poses:
+                self.model_.poses[name] = _extrapolate(before[name], pose, share)
+
+    def update(self, observation: Observation) -> Estimate | None:
+        """Fit the observation; None while there is nobody to track."""
+        s = self.settings
+        first = False
+        if self.model_ is None:
+            found = find_person(observation.points, observation.viewpoint)
+            if found is None:
+                return None
+            start, _ = initial_model(found, self.checker)
+            self.begin(start, found)
+            first = True
+        model = self.model_
+        assert model is not None
+        criteria = s.criteria
+        if first:
+            criteria = dataclasses.replace(criteria, max_iterations=s.first_iterations)
+        cues = Cues(
+            points=observation.points,
+            rays=self._rays(model, observation.features),
+            point_weight=s.weights.points,
+        )
+        result = fit(model, cues, criteria)
+        model.poses.update(result.poses)
+        model.settle_twists()
+        confidence = self._confidence(model, result.weight, observation.viewpoint)
+        miss = (
+            not np.isfinite(result.residual)
+            or result.residual > s.lost_residual
+            or confidence.get("torso", 0.0) < s.lost_confidence
+        )
+        self._misses = self._misses + 1 if miss else 0
+        lost = self._misses >= s.lost_frames
+        self._before, self._last = (
+            self._last,
+            (
+                observation.stamp,
+                {k: v.copy() for k, v in model.poses.items()},
+            ),
+        )
+        estimate = Estimate(
+            stamp=observation.stamp,
+            person=self.person_,
+            model=model.copy(),
+            angles=model.posture().angles,
+            confidence=confidence,
+            support=result.support,
+            iterations=result.iterations,
+            residual=result.residual,
+            lost=lost,
+            check=self.checker.check(self.measure(model)),
+        )
+        if lost:
+            self.model_ = None
+        return estimate
+
+    # -- what the fit reads and reports --
+
+    def _rays(self, model: ArticulatedModel, features: Sequence[Feature]) -> tuple[Ray, ...]:
+        """The face ray to the head, each hand ray to the nearer lower arm's hand.
+
+        Hands go to arms one to one, the nearest pair first; a ray farther than the gate
+        from both hands is left out (someone else's hand, a false detection).
+        """
+        w = self.settings.weights
+        shape = model.shape
+        rays: list[Ray] = []
+        head = np.array([0.0, 0.0, 0.6 * shape.parts["head"].length])
+        hand_at = {
+            part: np.array([0.0, 0.0, model.parts[part].length - 0.55 * shape.hand_length])
+            for part in ("lower_arm_left", "lower_arm_right")
+            if part in model.parts
+        }
+        faces = [f for f in features if f.kind == "face"]
+        if faces and "head" in model.parts:
+            centre = _world(model, "head", head)
+            nearest = min(faces, key=lambda f: _off_ray(f, centre))
+            rays.append(Ray("head", head, nearest.origin, nearest.direction, w.face))
+        options = sorted(
+            (_off_ray(f, _world(model, part, local)), k, part)
+            for k, f in enumerate(features)
+            if f.kind == "hand"
+            for part, local in hand_at.items()
+        )
+        used_features: set[int] = set()
+        for distance, k, part in options:
+            if distance > self.settings.hand_gate or k in used_features:
+                continue
+            if any(r.part == part for r in rays):
+                continue
+            used_features.add(k)
+            f = features[k]
+            rays.append(Ray(part, hand_at[part], f.origin, f.direction, w.hand))
+        return tuple(rays)
+
+    def _confidence(
+        self, model: ArticulatedModel, weight: Mapping[str, float], viewpoint: Array
+    ) -> dict[str, float]:
+        """Each part's measured weight over the points a fully seen part would get."""
+        out = {}
+        for name, cylinder in model.parts.items():
+            centre = _world(model, name, np.array([0.0, 0.0, cylinder.length / 2]))
+            distance = max(float(np.linalg.norm(centre - viewpoint)), 0.3)
+            width = cylinder.major_top + cylinder.major_bottom  # mean diameter, seen side-on
+            expected = cylinder.length * width * self.settings.density / distance**2
+            out[name] = float(min(weight.get(name, 0.0) / max(expected, 1.0), 1.0))
+        return out
+
+    def measure(self, model: ArticulatedModel) -> Measurements:
+        """What the plausibility checker reads: the fit's limb lengths and joint angles.
+
+        A limb's length runs between its joints as fitted (each joint where the bands'
+        two ends meet, half way); the stature is the model's, the head and shoulders as
+        measured when the person was found (or the model's).
+        """
+        shape = model.shape
+        centre = {}
+        for link in model.human_links():
+            on_parent = _world(model, link.parent, link.parent_points.mean(axis=0))
+            on_child = _world(model, link.child, link.child_points.mean(axis=0))
+            centre[link.name] = (on_parent + on_child) / 2
+        segments = {}
+        for side in ("left", "right"):
+            pairs = {
+                f"upper_arm_{side}": (f"shoulder_{side}", f"elbow_{side}"),
+                f"upper_leg_{side}": (f"hip_{side}", f"knee_{side}"),
+            }
+            for segment, (a, b) in pairs.items():
+                if a in centre and b in centre:
+                    segments[segment] = float(np.linalg.norm(centre[a] - centre[b]))
+        if all(j in centre for j in ("hip_left", "hip_right", "neck")):
+            hips = (centre["hip_left"] + centre["hip_right"]) / 2
+            segments["torso"] = float(np.linalg.norm(centre["neck"] - hips))
+        found = self.found_
+        return Measurements(
+            stature=shape.stature,
+            head=found.head if found else shape.parts["head"].length,
+            shoulder_width=found.shoulder_width
+            if found
+            else 2 * (shape.shoulder_offset + shape.parts["upper_arm_left"].major_top),
+            segments=segments,
+            angles=model.posture().angles,
+        )
+
+    # -- the model from above (TrackerConfig) --
+
+    def resize(self, stature: float) -> None:
+        """Scale the current model to a person of ``stature`` metres."""
+        if self.model_ is not None:
+            self.model_.reshape(rescaled(self.model_.shape, stature))
+
+
+def _world(model: ArticulatedModel, part: str, local: Array) -> Array:
+    pose = model.poses[part]
+    return pose[:3, :3] @ local + pose[:3, 3]
+
+
+def _off_ray(feature: Feature, point: Array) -> float:
+    """Distance of ``point`` from the feature's ray."""
+    offset = point - feature.origin
+    along = max(float(offset @ feature.direction), 0.0)
+    return float(np.linalg.norm(offset - along * feature.direction))
+
+
+def _extrapolate(before: Matrix, now: Matrix, share: float) -> Matrix:
+    """``now`` moved on by ``share`` of the motion from ``before`` (angle and translation)."""
+    step = now @ np.linalg.inv(before)
+    vector, _ = cv2.Rodrigues(step[:3, :3])
+    rotation, _ = cv2.Rodrigues(vector * share)
+    # the part's origin carries on along its own path, its frame turns on by the share
+    moved = transform(rotation @ now[:3, :3], now[:3, 3] + share * (now[:3, 3] - before[:3, 3]))
+    return moved
+
+
+# -- documents ----------------------------------------------------------------------------
+
+
+def observation_of(
+    cloud: PointCloud,
+    tof: CameraInfo,
+    faces: Face | None = None,
+    hands: Hand | None = None,
+    camera: CameraInfo | None = None,
+) -> Observation:
+    """The observation of a cloud (and the face and hand features of the same instant).
+
+    The cloud's points (the sensor's optical frame) go to the tracker's frame by the
+    pose in its CameraInfo; each face and hand becomes the ray from the camera through
+    its pixel.  Raises ValueError naming what is wrong: an empty cloud, points that are
+    not finite, a calibration that does not fit.
+    """
+    points = cloud.points.to_numpy()
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"point cloud: expected (n, 3) points, got shape {points.shape}")
+    if len(points) == 0:
+        raise ValueError("point cloud: no points")
+    if not np.all(np.isfinite(points)):
+        raise ValueError("point cloud: points that are not finite (NaN or inf)")
+    if tof.pose is None:
+        raise ValueError("point cloud: its CameraInfo has no pose (where is the sensor?)")
+    pose = tof.pose.to_matrix()
+    world = points.astype(float) @ pose[:3, :3].T + pose[:3, 3]
+    features: list[Feature] = []
+    if camera is not None:
+        features += [
+            _feature("face", camera, f.box.u + f.box.width / 2, f.box.v + f.box.height / 2)
+            for f in (faces.faces if faces else [])
+        ]
+        features += [
+            _feature("hand", camera, h.centre.u, h.centre.v) for h in (hands.hands if hands else [])
+        ]
+    return Observation(cloud.stamp, world, pose[:3, 3].copy(), tuple(features))
+
+
+def _feature(kind: FeatureKind, camera: CameraInfo, u: float, v: float) -> Feature:
+    if not (np.isfinite(u) and np.isfinite(v)) or camera.fx <= 0 or camera.fy <= 0:
+        raise ValueError(f"{kind} at pixel ({u}, {v}) with fx={camera.fx}, fy={camera.fy}: no ray")
+    if camera.pose is None:
+        raise ValueError(f"{kind}: the camera's CameraInfo has no pose")
+    pose = camera.pose.to_matrix()
+    optical = np.array([(u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0])
+    direction = pose[:3, :3] @ optical
+    return Feature(kind, pose[:3, 3].copy(), direction / np.linalg.norm(direction))
+
+
+def body_message(estimate: Estimate, frame: str = "world") -> BodyModel:
+    """The BodyModel document of an estimate (the ten human parts)."""
+    model = estimate.model
+    parts = []
+    for name, cylinder in model.parts.items():
+        if name not in PARTS:
+            continue  # an attached object: not a part of the document
+        parts.append(
+            Part(
+                name=name,
+                confidence=round(estimate.confidence.get(name, 0.0), 4),
+                support=round(estimate.support.get(name, 0.0)),
+                length=cylinder.length,
+                radius_top=cylinder.major_top,
+                radius_bottom=cylinder.major_bottom,
+                minor_top=cylinder.minor_top,
+                minor_bottom=cylinder.minor_bottom,
+                pose=Pose.from_matrix(model.poses[name]),
+            )
+        )
+    joints = [
+        Joint(
+            name=link.name,
+            kind=link.kind,
+            angles=tuple(
+                float(a) for a in estimate.angles[link.name][: REPORTED_ANGLES[link.kind]]
+            ),
+        )
+        for link in model.human_links()
+    ]
+    check = estimate.check
+    return BodyModel(
+        stamp=estimate.stamp,
+        frame=frame,
+        person=estimate.person,
+        iterations=estimate.iterations,
+        residual=float(estimate.residual) if np.isfinite(estimate.residual) else 0.0,
+        lost=estimate.lost,
+        height=model.shape.stature,
+        parts=parts,
+        joints=joints,
+        plausibility=Plausibility(
+            verdict=check.verdict,
+            age_class=check.age_class or "unknown",
+            failed_rule=check.failed_rule,
+        ),
+    )
+
+
+def configured(settings: Settings, config: TrackerConfig) -> Settings:
+    """``settings`` with what ``config`` sets; what it leaves out stays."""
+    c = settings.criteria
+    granularity = dict(c.granularity)
+    part_weight = dict(c.part_weight)
+    for part in config.parts:
+        granularity[part.name] = part.granularity
+        if part.weight is not None:
+            part_weight[part.name] = part.weight
+    criteria = dataclasses.replace(
+        c,
+        max_iterations=config.max_iterations or c.max_iterations,
+        min_change=c.min_change if config.min_change is None else config.min_change,
+        artificial_ratio=c.artificial_ratio
+        if config.artificial_ratio is None
+        else config.artificial_ratio,
+        granularity=granularity,
+        part_weight=part_weight,
+    )
+    w = settings.weights
+    weights = Weights(
+        points=w.points if config.weight_3d is None else config.weight_3d,
+        face=w.face if config.weight_face is None else config.weight_face,
+        hand=w.hand if config.weight_hand is None else config.weight_hand,
+    )
+    return dataclasses.replace(settings, criteria=criteria, weights=weights)

@@ -1,0 +1,145 @@
+"""Fusion on a real bus: the tracked body of the simulated person, bad input, new settings.
+
+The sensors play ``bow-and-wave`` (a person bows, then waves) and fusion fits its body
+model to the ToF cloud and the ground truth's face and hand cues (``--cues truth``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from common.arrays import Array
+from common.messages import encode
+from common.messages.body import BodyModel
+from common.messages.config import TrackerConfig
+from common.messages.error import Error
+from common.messages.perception import Hand, HandEntry, Point2
+from common.messages.sensors import PointCloud
+from tests.conftest import ROOT, System, service_table, spinning, wait_for
+from tests.integration.test_sensors import Collector
+
+SCENARIO = ROOT / "deploy" / "scenarios" / "bow-and-wave.toml"
+
+
+@pytest.fixture(scope="module")
+def fusion(tmp_path_factory):
+    system = System(
+        tmp_path_factory.mktemp("fusion"),
+        service_table("sensors", "services.sensors", "--scenario", str(SCENARIO))
+        + service_table("fusion", "services.fusion", "--cues", "truth"),
+    )
+    probe = system.client("probe")
+    wait_for(lambda: {"sensors", "fusion"} <= probe.alive(), timeout=60)
+    yield system
+    probe.close()
+    system.stop()
+
+
+def _joints(body: BodyModel) -> dict[str, np.ndarray]:
+    """Where the joints are: each part's origin is its proximal joint (the torso's, the pelvis)."""
+    return {part.name: part.pose.to_matrix()[:3, 3] for part in body.parts}
+
+
+def test_the_body_is_tracked_with_confidences_close_to_the_truth(fusion):
+    with fusion.client() as bus:
+        bodies, truths = Collector(), Collector()
+        bus.subscribe(bus.key("fusion", "body"), BodyModel, bodies, stream=False, capacity=256)
+        bus.subscribe(
+            bus.key("sensors", "truth", "body"), BodyModel, truths, stream=False, capacity=256
+        )
+        with spinning(bus):
+            wait_for(lambda: len(bodies.snapshot()) >= 30, 60)
+        assert bus.errors_sent == 0
+    truth = {t.stamp: t for t in truths.snapshot()}
+    tracked = [b for b in bodies.snapshot() if b.stamp in truth and not b.lost]
+    assert len(tracked) >= 20
+    errors = []
+    for body in tracked:
+        mine, true = _joints(body), _joints(truth[body.stamp])
+        errors.append(np.mean([np.linalg.norm(mine[p] - true[p]) for p in mine]))
+        assert {p.name for p in body.parts} == {p.name for p in truth[body.stamp].parts}
+        torso = next(p for p in body.parts if p.name == "torso")
+        assert torso.confidence > 0.5 and torso.support > 100
+        assert 1 <= body.iterations <= 40
+    assert np.median(errors) < 0.06, errors
+    # every frame is of an adult; the checker flags a share of the live frames' joint
+    # angles (a shoulder's twist, a knee overstretched): most frames pass
+    verdicts = [(b.plausibility.verdict, b.plausibility.age_class) for b in tracked]
+    assert {age for _, age in verdicts} == {"adult"}
+    assert verdicts.count(("plausible", "adult")) >= 0.5 * len(verdicts), [
+        b.plausibility.failed_rule for b in tracked
+    ]
+    assert abs(tracked[-1].height - 1.78) < 0.05
+
+
+def _cloud(points: np.ndarray) -> bytes:
+    cloud = PointCloud(
+        stamp=1.0, source="tester", frame="tof", width=160, height=124,
+        min_range=0.5, max_range=7.5, points=Array.from_numpy(points.astype(np.float32)),
+    )  # fmt: skip
+    return encode(cloud)
+
+
+FOUR = np.array([[0.0, 0.0, 2.0], [0.1, 0.0, 2.0], [0.0, 0.1, 2.0], [0.1, 0.1, 2.0]])
+
+
+@pytest.mark.parametrize(
+    ("document", "reason"),
+    [
+        (_cloud(np.zeros((0, 3))), "no points"),
+        (_cloud(np.where(FOUR > 0.05, np.nan, FOUR)), "not finite"),
+        # 4 × 3 floats read as 6 × 2: the schema's shape type wants three columns
+        (_cloud(FOUR).replace(b'shape="4 3"', b'shape="6 2"'), "shape"),
+    ],
+    ids=["empty", "nan", "wrong-shape"],
+)
+def test_a_bad_cloud_is_refused_and_the_track_goes_on(fusion, document, reason):
+    with fusion.client() as bus:
+        errors, bodies = Collector(), Collector()
+        bus.subscribe(bus.key("fusion", "error"), Error, errors, stream=False)
+        bus.subscribe(bus.key("fusion", "body"), BodyModel, bodies, stream=False)
+        bad = bus.publisher(bus.key("sensors", "tof"), stream=False)
+        with spinning(bus):
+            wait_for(lambda: bodies.snapshot(), 30)
+            bad.wait_for_subscribers(5)
+            bad.put_bytes(document)
+            wait_for(lambda: [e for e in errors.snapshot() if reason in e.reason], 15)
+            after = len(bodies.snapshot())
+            wait_for(lambda: len(bodies.snapshot()) >= after + 5, 15)
+    assert not bodies.snapshot()[-1].lost
+
+
+def test_a_hand_at_no_pixel_is_refused(fusion):
+    hand = Hand(
+        stamp=0.0,
+        source="tester",
+        frame="camera",
+        hands=[HandEntry(id=1, side="left", confidence=1.0, centre=Point2(u=3.0, v=10.0))],
+    )
+    document = encode(hand).replace(b'u="3.0"', b'u="NaN"')
+    with fusion.client() as bus:
+        errors = Collector()
+        bus.subscribe(bus.key("fusion", "error"), Error, errors, stream=False)
+        bad = bus.publisher(bus.key("sensors", "truth", "hands"), stream=False)
+        with spinning(bus):
+            bad.wait_for_subscribers(5)
+            bad.put_bytes(document)
+            refused = wait_for(lambda: [e for e in errors.snapshot() if "NaN" in e.reason], 15)
+    assert refused[0].key.endswith("sensors/truth/hands")
+
+
+def test_settings_from_above_bound_the_iterations(fusion):
+    with fusion.client() as bus:
+        bodies = Collector()
+        bus.subscribe(bus.key("fusion", "body"), BodyModel, bodies, stream=False, capacity=256)
+        config = bus.publisher(bus.key("fusion", "config"), stream=False)
+        with spinning(bus):
+            config.wait_for_subscribers(5)
+            wait_for(lambda: bodies.snapshot(), 30)
+            config.put(TrackerConfig(stamp=0.0, target="fusion", max_iterations=2))
+            wait_for(lambda: [b for b in bodies.snapshot() if b.iterations <= 2], 15)
+            settled = len(bodies.snapshot())
+            wait_for(lambda: len(bodies.snapshot()) >= settled + 5, 15)
+            config.put(TrackerConfig(stamp=0.0, target="fusion", max_iterations=10))
+    assert all(b.iterations <= 2 for b in bodies.snapshot()[settled:])
