@@ -103,8 +103,12 @@ def test_a_bad_cloud_is_refused_and_the_track_goes_on(fusion, document, reason):
         with spinning(bus):
             wait_for(lambda: bodies.snapshot(), 30)
             bad.wait_for_subscribers(5)
-            bad.put_bytes(document)
-            wait_for(lambda: [e for e in errors.snapshot() if reason in e.reason], 15)
+
+            def refused() -> bool:
+                bad.put_bytes(document)  # again: a stream keeps only the newest clouds
+                return any(reason in e.reason for e in errors.snapshot())
+
+            wait_for(refused, 15, every=0.2)
             after = len(bodies.snapshot())
             wait_for(lambda: len(bodies.snapshot()) >= after + 5, 15)
     assert not bodies.snapshot()[-1].lost
@@ -142,4 +146,7 @@ def test_settings_from_above_bound_the_iterations(fusion):
             settled = len(bodies.snapshot())
             wait_for(lambda: len(bodies.snapshot()) >= settled + 5, 15)
             config.put(TrackerConfig(stamp=0.0, target="fusion", max_iterations=10))
-    assert all(b.iterations <= 2 for b in bodies.snapshot()[settled:])
+    seen = bodies.snapshot()
+    # a new person's first fit (from the key pose) takes the tracker's own first_iterations
+    same_track = [b for a, b in zip(seen[settled - 1 :], seen[settled:]) if a.person == b.person]
+    assert same_track and all(b.iterations <= 2 for b in same_track)
