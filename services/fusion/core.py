@@ -233,17 +233,18 @@ class BodyTracker:
                 {k: v.copy() for k, v in model.poses.items()},
             ),
         )
+        angles = model.posture().angles
         estimate = Estimate(
             stamp=observation.stamp,
             person=self.person_,
             model=model.copy(),
-            angles=model.posture().angles,
+            angles=angles,
             confidence=confidence,
             support=result.support,
             iterations=result.iterations,
             residual=result.residual,
             lost=lost,
-            check=self.checker.check(self.measure(model)),
+            check=self.checker.check(self.measure(model, angles)),
         )
         if lost:
             self.model_ = None
@@ -301,12 +302,15 @@ class BodyTracker:
             out[name] = float(min(weight.get(name, 0.0) / max(expected, 1.0), 1.0))
         return out
 
-    def measure(self, model: ArticulatedModel) -> Measurements:
+    def measure(
+        self, model: ArticulatedModel, angles: Mapping[str, Array] | None = None
+    ) -> Measurements:
         """What the plausibility checker reads: the fit's limb lengths and joint angles.
 
         A limb's length runs between its joints as fitted (each joint where the bands'
         two ends meet, half way); the stature is the model's, the head and shoulders as
-        measured when the person was found (or the model's).
+        measured when the person was found (or the model's).  ``angles``: the model's
+        joint angles when already worked out.
         """
         shape = model.shape
         centre = {}
@@ -334,7 +338,7 @@ class BodyTracker:
             if found
             else 2 * (shape.shoulder_offset + shape.parts["upper_arm_left"].major_top),
             segments=segments,
-            angles=model.posture().angles,
+            angles=model.posture().angles if angles is None else angles,
         )
 
     # -- the model from above (TrackerConfig) --

@@ -19,8 +19,10 @@
 7. fit each part rigidly to its weighted pairs (least squares, SVD).
 
 The iteration stops when no part moved more than ``min_change`` or after
-``max_iterations``.  Step 4 works out the closest points before step 3 thins them: the
-exclusive and adjacent policies need the distances to choose, and they cost the same.
+``max_iterations``.  Steps 1 and 3 cut the cloud once per frame, before the iterations
+(the points the model can reach, each part's thinned share of them); steps 1, 2 and 4–7
+run every iteration on what is left.  The loops over point pairs are compiled
+(:mod:`services.fusion.kernels`).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from common.body import Cylinder, Matrix
+from services.fusion import kernels
 from services.fusion.model import ArticulatedModel
 
 Array = NDArray[np.float64]
@@ -231,28 +234,14 @@ def closest_on_cylinder(
     Parameters broadcast against the points' first axis.  Returns the closest points
     ``(n, 3)`` and their distances ``(n,)``.
     """
-    x, y, z = local[:, 0], local[:, 1], local[:, 2]
-    rho = np.hypot(x, y)
-    round_ = rho > 1e-12
-    cos = np.where(round_, x / np.where(round_, rho, 1.0), 1.0)
-    sin = np.where(round_, y / np.where(round_, rho, 1.0), 0.0)
-    r0 = a0 * b0 / np.sqrt((b0 * cos) ** 2 + (a0 * sin) ** 2)
-    r1 = a1 * b1 / np.sqrt((b1 * cos) ** 2 + (a1 * sin) ** 2)
-    # the side, from (r0, 0) to (r1, length)
-    dr = r1 - r0
-    f = np.clip(((rho - r0) * dr + z * length) / (dr * dr + length * length), 0.0, 1.0)
-    side_r, side_z = r0 + f * dr, f * length
-    best_r, best_z = side_r, side_z
-    best = (rho - side_r) ** 2 + (z - side_z) ** 2
-    # the end discs, at z = 0 (radius r0) and z = length (radius r1)
-    for height, radius in ((0.0, r0), (length, r1)):
-        disc_r = np.minimum(rho, radius)
-        d = (rho - disc_r) ** 2 + (z - height) ** 2
-        nearer = d < best
-        best_r = np.where(nearer, disc_r, best_r)
-        best_z = np.where(nearer, height, best_z)
-        best = np.minimum(d, best)
-    return np.stack([best_r * cos, best_r * sin, best_z], axis=1), np.sqrt(best)
+    n = len(local)
+    return kernels.closest_on_cylinders(
+        np.ascontiguousarray(local, dtype=float),
+        *(
+            np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+            for v in (length, a0, b0, a1, b1)
+        ),
+    )
 
 
 def rigid_fit(model: Array, data: Array, weights: Array) -> Matrix:
@@ -264,14 +253,11 @@ def rigid_fit(model: Array, data: Array, weights: Array) -> Matrix:
 
 def _rigid_fits(part: NDArray[np.int64], x: Array, d: Array, w: Array, count: int) -> NDArray:
     """One weighted rigid fit per part index in [0, count): (count, 4, 4)."""
-    onehot = np.zeros((count, len(w)))
-    onehot[part, np.arange(len(w))] = w
-    outer = (x[:, :, None] * d[:, None, :]).reshape(len(w), 9)
-    sums = onehot @ np.concatenate([x, d, outer], axis=1)  # Σw x, Σw d, Σw x dᵀ per part
-    total = onehot.sum(axis=1)
+    sums = kernels.weighted_sums(part, x, d, w, count)
+    total = sums[:, 0]
     safe = np.where(total > 0, total, 1.0)[:, None]
-    mean_x, mean_d = sums[:, :3] / safe, sums[:, 3:6] / safe
-    h = sums[:, 6:].reshape(count, 3, 3) - total[:, None, None] * (
+    mean_x, mean_d = sums[:, 1:4] / safe, sums[:, 4:7] / safe
+    h = sums[:, 7:].reshape(count, 3, 3) - total[:, None, None] * (
         mean_x[:, :, None] * mean_d[:, None, :]
     )
     u, _, vt = np.linalg.svd(h)
@@ -309,6 +295,9 @@ class _Geometry:
         self.b1 = np.array([c.minor_bottom for c in cylinders])
         self.half_x = np.maximum(self.a0, self.a1)
         self.half_y = np.maximum(self.b0, self.b1)
+        self.sizes = np.stack(
+            [self.length, self.a0, self.b0, self.a1, self.b1, self.half_x, self.half_y], axis=1
+        )
         granularity = [criteria.granularity.get(n, "fine") for n in self.names]
         self.fitted = np.array([g != "off" for g in granularity])
         coarse = max(criteria.max_points // 4, 1)
@@ -356,26 +345,25 @@ class _Geometry:
             axis=1,
         )  # (P, 3, 3)
 
-    def box_corners(self, poses: NDArray, margin: float) -> Array:
-        """Corners of every fitted part's enlarged box in the tracker's frame, (8 P, 3)."""
-        sign = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (0, 1)])
-        corners = np.stack(
-            [
-                (self.half_x + margin)[:, None] * sign[:, 0],
-                (self.half_y + margin)[:, None] * sign[:, 1],
-                np.where(sign[:, 2], (self.length + margin)[:, None], -margin),
-            ],
-            axis=2,
-        )  # (P, 8, 3)
-        return _transform(poses, corners)[self.fitted].reshape(-1, 3)
+    def body_box(self, poses: NDArray, margin: float) -> tuple[Array, Array]:
+        """Lower and upper corner of the axis-aligned box around every fitted part's box
+        grown by ``margin`` (seed §IV-B.1: the body's bounding box)."""
+        half = np.stack([self.half_x + margin, self.half_y + margin, self.length / 2 + margin], 1)
+        centre = np.zeros((len(half), 3))
+        centre[:, 2] = self.length / 2
+        world = np.einsum("pij,pj->pi", poses[:, :3, :3], centre) + poses[:, :3, 3]
+        reach = np.einsum("pij,pj->pi", np.abs(poses[:, :3, :3]), half)  # an OBB's AABB
+        fitted = self.fitted
+        if not fitted.any():
+            return np.full(3, np.inf), np.full(3, -np.inf)
+        return (world - reach)[fitted].min(axis=0), (world + reach)[fitted].max(axis=0)
 
 
-def _in_box(points: Array, corners: Array) -> NDArray[np.bool_]:
-    """Points inside the axis-aligned box around ``corners``."""
-    if len(corners) == 0:
-        return np.zeros(len(points), dtype=bool)
-    lo, hi = corners.min(axis=0), corners.max(axis=0)
-    return np.all((points >= lo) & (points <= hi), axis=1)
+def _in_box(points: Array, box: tuple[Array, Array]) -> NDArray[np.bool_]:
+    """Points inside the axis-aligned ``box`` (lower and upper corner)."""
+    lo, hi = box
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    return (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1]) & (z >= lo[2]) & (z <= hi[2])
 
 
 def fit(model: ArticulatedModel, cues: Cues, criteria: Criteria = Criteria()) -> Fit:
@@ -404,7 +392,7 @@ def fit(model: ArticulatedModel, cues: Cues, criteria: Criteria = Criteria()) ->
             break
     # Support counts every point of the frame that matches a part (not only the thinned
     # ones the iterations used): one more assignment, with the final poses.
-    support = _support(geo, poses, sample.cloud, criteria)
+    support = sample.support(geo, poses, criteria)
     cue_weight = np.zeros(count)
     measures: list[Relation | Ray] = [*cues.relations, *cues.rays]
     for cue in measures:
@@ -437,27 +425,32 @@ def _check_names(model: ArticulatedModel, cues: Cues, criteria: Criteria) -> Non
             raise ValueError(f"granularity of {name}: {value!r} is not off, coarse or fine")
 
 
-def _in_part_boxes(
-    geo: _Geometry,
-    poses: NDArray,
-    points: Array,
-    margin: float,
-    part: NDArray[np.int64],
-    point: NDArray[np.int64],
-) -> tuple[NDArray[np.bool_], Array]:
-    """Whether each (part, point) pair has the point in the part's box.
+@dataclass(frozen=True)
+class _Pairs:
+    """(part, point) pairs, ordered by part, each with its point and whether it is pinned."""
 
-    Returns the answer and the points in their part's frame.
-    """
-    inverse = np.linalg.inv(poses)[part]
-    local = np.einsum("nij,nj->ni", inverse[:, :3, :3], points[point]) + inverse[:, :3, 3]
-    inside = (
-        (np.abs(local[:, 0]) <= geo.half_x[part] + margin)
-        & (np.abs(local[:, 1]) <= geo.half_y[part] + margin)
-        & (local[:, 2] >= -margin)
-        & (local[:, 2] <= geo.length[part] + margin)
-    )
-    return inside, local
+    part: NDArray[np.int64]
+    point: NDArray[np.int64]
+    pinned: NDArray[np.bool_]  # known to be on this part: no boxes, no sharing
+    points: Array  # (c, 3): the point of each pair
+
+    def match(
+        self,
+        geo: _Geometry,
+        poses: NDArray,
+        in_body: NDArray[np.bool_],
+        points: int,
+        criteria: Criteria,
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], Array]:
+        """Steps 2 and 4: the pairs that match, their parts and closest points (world)."""
+        return kernels.match(
+            self.points, self.part, self.point, self.pinned, in_body, poses,
+            np.linalg.inv(poses), geo.sizes, geo.fitted, geo.adjacency,
+            _POLICY[criteria.overlap], criteria.limb_margin, criteria.max_distance, points,
+        )  # fmt: skip
+
+
+_POLICY = {"shared": kernels.SHARED, "exclusive": kernels.EXCLUSIVE, "adjacent": kernels.ADJACENT}
 
 
 @dataclass(frozen=True)
@@ -466,42 +459,33 @@ class _Sample:
 
     Steps 1 and 3 reduce the cloud once per frame, before the iterations: a part moves less
     than a margin within one frame, so the points its box could hold in any iteration are
-    those in its box grown by a second margin.  Each part thins its own candidates (the
-    seed's factor, minimum and maximum); a kept point stays a candidate of every part whose
-    grown box holds it, so that the overlap policy sees all of them.
+    those in its box grown by a second margin (``every``: the candidates).  Each part thins
+    its own candidates (the seed's factor, minimum and maximum); a kept point stays a
+    candidate of every part whose grown box holds it, so that the overlap policy sees all
+    of them (``thinned``, numbered among ``points``, the kept points).
     """
 
-    points: Array  # (s, 3)
     cloud: Array  # (n, 3): every point the model can reach this frame
-    known: NDArray[np.bool_]  # (s,): known to be on the body, step 1 keeps it
-    part: NDArray[np.int64]  # (c,): candidate pairs, ordered by part
-    point: NDArray[np.int64]  # (c,)
-    pinned: NDArray[np.bool_]  # (c,): known to be on this part, step 2 keeps it
+    cloud_known: NDArray[np.bool_]  # (n,): known to be on the body, step 1 keeps it
+    every: _Pairs  # the candidates, numbered among ``cloud``
+    points: Array  # (s, 3): the points some part kept
+    known: NDArray[np.bool_]  # (s,)
+    thinned: _Pairs  # the candidates of the kept points, numbered among ``points``
 
     @classmethod
     def draw(cls, geo: _Geometry, poses: NDArray, cues: Cues, criteria: Criteria) -> _Sample:
         reach = criteria.body_margin + criteria.limb_margin + criteria.max_distance
-        free = cues.points[_in_box(cues.points, geo.box_corners(poses, reach))]
-        groups = [free, cues.body_points, *cues.part_points.values()]
-        points = np.concatenate(groups)
+        free = cues.points[_in_box(cues.points, geo.body_box(poses, reach))]
+        points = np.concatenate([free, cues.body_points, *cues.part_points.values()])
         known = np.arange(len(points)) >= len(free)
         loose = len(free) + len(cues.body_points)
-        inverse = np.linalg.inv(poses)
-        local = _transform(inverse, points[:loose])  # (P, n, 3)
-        m = 2 * criteria.limb_margin
-        inside = (
-            (np.abs(local[..., 0]) <= (geo.half_x + m)[:, None])
-            & (np.abs(local[..., 1]) <= (geo.half_y + m)[:, None])
-            & (local[..., 2] >= -m)
-            & (local[..., 2] <= (geo.length + m)[:, None])
+        part, point = kernels.in_boxes(
+            points[:loose], np.linalg.inv(poses), geo.sizes, 2 * criteria.limb_margin
         )
-        part, point = np.nonzero(inside)
         pinned_part, pinned_point, offset = [], [], loose
         for name, extra in cues.part_points.items():
-            i = geo.index.get(name)
-            if i is not None and geo.fitted[i]:
-                pinned_part.append(np.full(len(extra), i))
-                pinned_point.append(np.arange(offset, offset + len(extra)))
+            pinned_part.append(np.full(len(extra), geo.index[name]))
+            pinned_point.append(np.arange(offset, offset + len(extra)))
             offset += len(extra)
         pinned = np.concatenate(
             [np.zeros(len(part), dtype=bool), *(np.ones(len(q), bool) for q in pinned_part)]
@@ -510,41 +494,21 @@ class _Sample:
         point = np.concatenate([point, *pinned_point]).astype(np.int64)
         order = np.argsort(part, kind="stable")
         part, point, pinned = part[order], point[order], pinned[order]
+        every = _Pairs(part, point, pinned, points[point])
         # Step 3: each part keeps every factor-th candidate, within its bounds.
         kept = _thin(part, geo.max_points, criteria)
         chosen = np.zeros(len(points), dtype=bool)
         chosen[point[kept]] = True
         stay = chosen[point]
         renumber = np.cumsum(chosen) - 1
-        return cls(
-            points[chosen],
-            points,
-            known[chosen],
-            part[stay],
-            renumber[point[stay]],
-            pinned[stay],
-        )
+        thinned = _Pairs(part[stay], renumber[point[stay]], pinned[stay], points[point[stay]])
+        return cls(points, known, every, points[chosen], known[chosen], thinned)
 
-
-def _support(geo: _Geometry, poses: NDArray, points: Array, criteria: Criteria) -> Array:
-    """Points of ``points`` that match each part: in its box, its by the overlap policy,
-    within the gate of its cylinder."""
-    count = len(geo.names)
-    local = _transform(np.linalg.inv(poses), points)
-    m = criteria.limb_margin
-    inside = (
-        (np.abs(local[..., 0]) <= (geo.half_x + m)[:, None])
-        & (np.abs(local[..., 1]) <= (geo.half_y + m)[:, None])
-        & (local[..., 2] >= -m)
-        & (local[..., 2] <= (geo.length + m)[:, None])
-    )
-    part, point = np.nonzero(inside)
-    _, distance = closest_on_cylinder(
-        local[part, point], geo.length[part], geo.a0[part], geo.b0[part], geo.a1[part], geo.b1[part]
-    )
-    keep = _share(geo, part, point, distance, len(points), criteria.overlap)
-    keep &= (distance <= criteria.max_distance) & geo.fitted[part]
-    return np.bincount(part[keep], minlength=count).astype(float)
+    def support(self, geo: _Geometry, poses: NDArray, criteria: Criteria) -> Array:
+        """Points of the frame that match each part (all, not only the kept ones)."""
+        in_body = self.cloud_known | _in_box(self.cloud, geo.body_box(poses, criteria.body_margin))
+        _, part, _ = self.every.match(geo, poses, in_body, len(self.cloud), criteria)
+        return np.bincount(part, minlength=len(geo.names)).astype(float)
 
 
 def _pairs(
@@ -552,30 +516,18 @@ def _pairs(
 ) -> tuple[NDArray[np.int64], Array, Array, Array, int]:
     """Steps 1, 2 and 4–6: the weighted pairs of one iteration (the measured 3D ones first).
 
-    Returns part index, model point, data point and weight of every pair, how many of
+    Returns part index, model point, data point and weight of every pair, and how many of
     them are measured 3D points.
     """
     count = len(geo.names)
     # Step 1: the whole body's box; points known to be on the body stay.
-    in_body = sample.known | _in_box(sample.points, geo.box_corners(poses, criteria.body_margin))
-    # Step 2: each part's box; points known to be on a part stay.
-    inside, local = _in_part_boxes(
-        geo, poses, sample.points, criteria.limb_margin, sample.part, sample.point
+    in_body = sample.known | _in_box(sample.points, geo.body_box(poses, criteria.body_margin))
+    # Steps 2 and 4: each part's box, the closest points, the overlap policy, the gate.
+    pair, part, model_points = sample.thinned.match(
+        geo, poses, in_body, len(sample.points), criteria
     )
-    pair = np.flatnonzero((inside & in_body[sample.point]) | sample.pinned)
-    part, point, local = sample.part[pair], sample.point[pair], local[pair]
-    # Step 4: the closest points on the cylinders; the overlap policy and the gate.
-    closest, distance = closest_on_cylinder(
-        local, geo.length[part], geo.a0[part], geo.b0[part], geo.a1[part], geo.b1[part]
-    )
-    shared = _share(geo, part, point, distance, len(sample.points), criteria.overlap)
-    # a part not fitted still claims its points (they are not another part's), unused
-    keep = (shared | sample.pinned[pair]) & (distance <= criteria.max_distance) & geo.fitted[part]
-    part, point, closest, pair = part[keep], point[keep], closest[keep], pair[keep]
     weight = cues.point_weight * geo.part_weight[part]
-    model_points: Array = np.einsum("nij,nj->ni", poses[part, :3, :3], closest)
-    model_points += poses[part, :3, 3]
-    parts, models, datas, weights = [part], [model_points], [sample.points[point]], [weight]
+    parts, models, datas, weights = [part], [model_points], [sample.thinned.points[pair]], [weight]
     # Step 4 (end) and 5: the point-to-point relations, and the rays, each ray paired with
     # its point nearest to the part's reference point.
     measures: list[Relation | Ray] = [*cues.relations, *cues.rays]
@@ -616,25 +568,6 @@ def _pairs(
         np.concatenate(weights),
         len(part),
     )
-
-
-def _share(
-    geo: _Geometry,
-    part: NDArray[np.int64],
-    point: NDArray[np.int64],
-    distance: Array,
-    points: int,
-    policy: Overlap,
-) -> NDArray[np.bool_]:
-    """Which (part, point) pairs stay when a point is in several boxes (seed §IV-B.2)."""
-    if policy == "shared" or len(part) == 0:
-        return np.ones(len(part), dtype=bool)
-    table = np.full((len(geo.names), points), np.inf)
-    table[part, point] = distance
-    nearest = np.argmin(table, axis=0)[point]
-    if policy == "exclusive":
-        return part == nearest
-    return geo.adjacency[nearest, part]  # adjacent: the nearest part and its neighbours
 
 
 def _thin(part: NDArray[np.int64], max_points: NDArray, criteria: Criteria) -> NDArray[np.int64]:

@@ -1,7 +1,7 @@
 """Fusion on a real bus: the tracked body of the simulated person, bad input, new settings.
 
-The sensors play ``bow-and-wave`` (a person bows, then waves) and fusion fits its body
-model to the ToF cloud and the ground truth's face and hand cues (``--cues truth``).
+The sensors play a person who stands, then waves, and fusion fits its body model to the
+ToF cloud and the ground truth's face and hand cues (``--cues truth``).
 """
 
 from __future__ import annotations
@@ -19,14 +19,34 @@ from common.messages.sensors import PointCloud
 from tests.conftest import ROOT, System, service_table, spinning, wait_for
 from tests.integration.test_sensors import Collector
 
-SCENARIO = ROOT / "deploy" / "scenarios" / "bow-and-wave.toml"
+# Bert of bow-and-wave, standing long enough for fusion to find him however long the
+# start takes, then waving.
+SCENARIO = f"""base = "{ROOT / "deploy" / "scenarios" / "bow-and-wave.toml"}"
+name = "stand-and-wave"
+duration = 20.0
+[[people]]
+id = 1
+name = "bert"
+stature = 1.78
+start = [2.5, -0.2]
+[[people.script]]
+activity = "idle"
+face = "robot"
+duration = 12.0
+[[people.script]]
+activity = "wave"
+face = "robot"
+"""
 
 
 @pytest.fixture(scope="module")
 def fusion(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("fusion")
+    scenario = folder / "stand-and-wave.toml"
+    scenario.write_text(SCENARIO)
     system = System(
-        tmp_path_factory.mktemp("fusion"),
-        service_table("sensors", "services.sensors", "--scenario", str(SCENARIO))
+        folder,
+        service_table("sensors", "services.sensors", "--scenario", str(scenario))
         + service_table("fusion", "services.fusion", "--cues", "truth"),
     )
     probe = system.client("probe")

@@ -1,0 +1,84 @@
+"""The body tracker on rendered sequences of the simulated world: found, followed, good.
+
+Each frame is rendered by the simulated world (time-of-flight cloud, colour camera with
+the faces and hands it shows), turned into an observation as the fusion node does, and
+tracked; the joints are compared with the world's truth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from bench.fusion import GOOD, JOINTS
+from common.body import feature_points, forward_kinematics
+from services.fusion.core import BodyTracker, body_message, observation_of
+from services.sensors.core import World
+from services.sensors.datasets import fusion_set
+from services.sensors.scenario import parse_scenario
+
+
+def _track(name: str, seconds: float, rays: bool = True) -> tuple[list[float], list]:
+    sequence = next(s for s in fusion_set() if s.name == name)
+    world = World(parse_scenario(sequence.scenario, name))
+    tracker, errors, estimates = BodyTracker(), [], []
+    for k in range(int(seconds * 15)):
+        t = k / 15
+        tof, camera = dict(world.tof(t)), dict(world.camera(t))
+        seen = observation_of(
+            tof["tof"], tof["tof/info"], camera["truth/faces"], camera["truth/hands"],
+            camera["camera/info"],
+        )  # fmt: skip
+        if not rays:
+            seen = replace(seen, features=())
+        tracker.predict(t)
+        estimate = tracker.update(seen)
+        assert estimate is not None, f"nobody found at {t:.2f} s"
+        ((actor, frame, _),) = world.people_at(t)
+        shape = actor.subject.shape
+        truth = feature_points(shape, forward_kinematics(shape, frame.posture))
+        mine = feature_points(estimate.model.shape, estimate.model.poses)
+        errors.append(float(np.mean([np.linalg.norm(mine[j] - truth[j]) for j in JOINTS])))
+        estimates.append(estimate)
+    return errors, estimates
+
+
+@pytest.mark.parametrize("name", ["wave-subject-m-0", "bow-subject-f-0"])
+def test_a_rendered_sequence_is_tracked_within_the_good_threshold(name):
+    errors, estimates = _track(name, 2.5)
+    assert np.percentile(errors, 95) <= GOOD, errors
+    assert not any(e.lost for e in estimates)
+    assert len({e.person for e in estimates}) == 1  # one track from start to end
+    last = estimates[-1]
+    assert min(last.confidence[p] for p in ("torso", "head")) > 0.3
+    assert last.check.verdict == "plausible"
+    assert 1 <= last.iterations <= 10
+    body = body_message(last)  # a valid document of the ten parts
+    assert len(body.parts) == 10 and body.person == 1
+
+
+def test_a_track_without_its_person_is_lost_and_the_person_found_again_as_a_new_one():
+    sequence = next(s for s in fusion_set() if s.name == "clap-subject-f-0")
+    world = World(parse_scenario(sequence.scenario, sequence.name))
+
+    def seen(t: float):
+        tof = dict(world.tof(t))
+        return observation_of(tof["tof"], tof["tof/info"])
+
+    tracker = BodyTracker()
+    for k in range(5):
+        first = tracker.update(seen(k / 15))
+    assert first is not None and not first.lost and first.person == 1
+    background = seen(0.5)
+    far = background.points[:, 0] > 3.5  # the wall and the floor behind her: she is gone
+    empty = replace(background, points=background.points[far])
+    gone = [
+        tracker.update(replace(empty, stamp=1.0 + k / 15))
+        for k in range(tracker.settings.lost_frames)
+    ]
+    assert [e.lost for e in gone if e is not None][-1] is True
+    assert tracker.model_ is None
+    again = tracker.update(seen(1.5))
+    assert again is not None and again.person == 2 and not again.lost
