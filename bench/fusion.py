@@ -87,11 +87,16 @@ def _frames(name: str) -> Iterator[Frame]:
         yield Frame(observation, feature_points(shape, forward_kinematics(shape, frame.posture)))
 
 
-def _track(frames: list[Frame], mode: str) -> list[dict[str, float] | None]:
-    """Per frame, each joint's error (None while nobody is tracked)."""
+Errors = list[dict[str, float] | None]
+
+
+def _track(frames: list[Frame], mode: str) -> tuple[Errors, list[bool]]:
+    """Per frame, each joint's error (None while nobody is tracked), and per tracked frame
+    whether the plausibility checker found it plausible."""
     lost_never = Settings(lost_frames=10**9)
     tracker = BodyTracker(lost_never if mode == "2D only" else None)
-    out: list[dict[str, float] | None] = []
+    out: Errors = []
+    plausible: list[bool] = []
     for frame in frames:
         seen = frame.observation
         if mode == "3D only":
@@ -105,7 +110,8 @@ def _track(frames: list[Frame], mode: str) -> list[dict[str, float] | None]:
             continue
         mine = feature_points(estimate.model.shape, estimate.model.poses)
         out.append({j: float(np.linalg.norm(mine[j] - frame.truth[j])) for j in JOINTS})
-    return out
+        plausible.append(estimate.check.verdict == "plausible")
+    return out, plausible
 
 
 def _mean(errors: dict[str, float]) -> float:
@@ -113,7 +119,7 @@ def _mean(errors: dict[str, float]) -> float:
     return float(np.mean(list(errors.values())))
 
 
-def classify(errors: list[dict[str, float] | None]) -> int:
+def classify(errors: Errors) -> int:
     """Lost (0), acceptable (1) or good (2), by the thresholds of the module's docstring."""
     e = np.array([_mean(x) if x else np.inf for x in errors])
     run = 0
@@ -124,13 +130,13 @@ def classify(errors: list[dict[str, float] | None]) -> int:
     return 2 if np.percentile(e, 95) <= GOOD else 1
 
 
-def _evaluate(name: str) -> tuple[str, dict[str, list[dict[str, float] | None]]]:
+def _evaluate(name: str) -> tuple[str, dict[str, tuple[Errors, list[bool]]]]:
     frames = list(_frames(name))
     compared = name.split("-")[0] in ("bow", "wave")
     return name, {mode: _track(frames, mode) for mode in (MODES if compared else ("fused",))}
 
 
-def _sequences() -> dict[str, dict[str, list[dict[str, float] | None]]]:
+def _sequences() -> dict[str, dict[str, tuple[Errors, list[bool]]]]:
     names = [s.name for s in fusion_set()]
     with ProcessPoolExecutor(2) as pool:
         return dict(pool.map(_evaluate, names))
@@ -301,7 +307,7 @@ def _plausibility() -> list[list[str]]:
 
 def run() -> str:
     results = _sequences()
-    classes = [classify(modes["fused"]) for modes in results.values()]
+    classes = [classify(modes["fused"][0]) for modes in results.values()]
     counts = [classes.count(c) for c in (0, 1, 2)]
     out = table(
         "Fusion: the 100 sequences (seed Table I; lost 0 / acceptable 1 / good 2)",
@@ -318,27 +324,29 @@ def run() -> str:
     rows = []
     for movement, cs in by_movement.items():
         errors = [_mean(x) for n, m in results.items() if n.startswith(movement + "-")
-                  for x in m["fused"] if x]  # fmt: skip
+                  for x in m["fused"][0] if x]  # fmt: skip
+        checks = [c for n, m in results.items() if n.startswith(movement + "-")
+                  for c in m["fused"][1]]  # fmt: skip
         rows.append([movement, *(str(cs.count(c)) for c in (0, 1, 2)),
-                     f"{np.median(errors) * 100:.1f} cm"])  # fmt: skip
+                     f"{np.median(errors) * 100:.1f} cm", f"{np.mean(checks):.2f}"])  # fmt: skip
     out += "\n" + table(
         "Fusion: the 100 sequences by movement (10 each)",
-        ["movement", "lost", "acceptable", "good", "median e(t)"],
+        ["movement", "lost", "acceptable", "good", "median e(t)", "plausible frames"],
         rows,
     )
     rows = []
     for movement in ("bow", "wave"):
         for mode in MODES:
-            errors = [x for n, m in results.items() if n.startswith(movement + "-")
-                      for x in m[mode]]  # fmt: skip
-            tracked = [x for x in errors if x]
+            per_frame = [x for n, m in results.items() if n.startswith(movement + "-")
+                         for x in m[mode][0]]  # fmt: skip
+            tracked = [x for x in per_frame if x]
             cells = [
                 f"{np.mean([np.mean([x[j] for j in joints]) for x in tracked]) * 100:.1f}"
                 if tracked
                 else "-"
                 for joints in PART_JOINTS.values()
             ]
-            rows.append([movement, mode, *cells, f"{len(tracked)}/{len(errors)}"])
+            rows.append([movement, mode, *cells, f"{len(tracked)}/{len(per_frame)}"])
     out += "\n" + table(
         "Fusion comparison (seed Fig. 4): mean error of each part's distal joint, cm",
         ["movement", "cues", *PART_JOINTS, "frames tracked"],
