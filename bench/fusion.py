@@ -18,9 +18,10 @@
   the same points, 10 iterations, as a baseline; and the latency from a cloud's arrival to
   its body model on a real bus.
 - **Plausibility**: the checker on bodies of the four age classes (statures across each
-  range, builds 0.85–1.2, postures within the joint limits, measured with 2 cm of noise)
-  and on broken ones (a head, an arm, shoulders out of proportion; joints past their
-  limits).
+  range, builds 0.85–1.2, postures within the joint limits; their sizes exact, and with
+  2 cm of noise as the cloud measures them) and on broken ones (a head, an arm,
+  shoulders out of proportion; joints past their limits): right is plausible and of its
+  class, or implausible.
 """
 
 from __future__ import annotations
@@ -244,13 +245,13 @@ def _latency() -> list[str]:
 
 
 def _measured(
-    age: AgeClass, stature: float, build: float, rng: np.random.Generator
+    age: AgeClass, stature: float, build: float, rng: np.random.Generator, noise: float = 0.02
 ) -> Measurements:
-    """A body of the class as the tracker measures it: 2 cm of noise on every length."""
+    """A body of the class as the tracker measures it: ``noise`` (metres) on every length."""
     shape = body_shape(stature, age, build)
 
     def noisy(length: float) -> float:
-        return length + rng.normal(0.0, 0.02)
+        return length + rng.normal(0.0, noise)
 
     arms_and_legs = ("torso", "upper_arm_left", "upper_arm_right", "upper_leg_left",
                      "upper_leg_right")  # fmt: skip
@@ -284,13 +285,16 @@ def _plausibility() -> list[list[str]]:
     rows = []
     for age, spec in AGE_CLASSES.items():
         low, high = spec.stature
-        right = total = 0
-        for stature in np.linspace(low, high, 10):
-            for build in (0.85, 1.0, 1.2):
-                check = checker.check(_measured(age, float(stature), build, rng))
-                total += 1
-                right += check.verdict == "plausible" and check.age_class == age
-        rows.append([f"{age} ({low:.2f}–{high:.2f} m)", f"{total}", f"{right / total:.2f}"])
+        shares = []
+        for noise in (0.0, 0.02):
+            right = total = 0
+            for stature in np.linspace(low, high, 10):
+                for build in (0.85, 1.0, 1.2):
+                    check = checker.check(_measured(age, float(stature), build, rng, noise))
+                    total += 1
+                    right += check.verdict == "plausible" and check.age_class == age
+            shares.append(f"{right / total:.2f}")
+        rows.append([f"{age} ({low:.2f}–{high:.2f} m)", f"{total}", *shares])
     for label, breaking in BROKEN.items():
         right = total = 0
         for age, spec in AGE_CLASSES.items():
@@ -298,7 +302,7 @@ def _plausibility() -> list[list[str]]:
                 check = checker.check(breaking(_measured(age, float(stature), 1.0, rng)))
                 total += 1
                 right += check.verdict == "implausible"
-        rows.append([f"broken: {label}", f"{total}", f"{right / total:.2f}"])
+        rows.append([f"broken: {label}", f"{total}", "-", f"{right / total:.2f}"])
     return rows
 
 
@@ -365,7 +369,7 @@ def run() -> str:
     )
     out += "\n" + table(
         "Plausibility checker: share classified correctly",
-        ["bodies", "n", "right (plausible and the class / implausible)"],
+        ["bodies", "n", "right, exact sizes", "right, 2 cm of noise"],
         _plausibility(),
     )
     return out

@@ -1,6 +1,7 @@
 """Config family (``urn:hri:config:1``): quality parameters that flow up to a running service.
 
 ``TrackerConfig`` retunes the body tracker; absent attributes and parts keep their value.
+``ConfigAck`` answers a TrackerConfig that carries an id.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from typing import ClassVar, Literal
 from pydantic import model_validator
 
 from common.binding import XmlModel, attr, element
-from common.messages import Message, register
+from common.messages import Answer, Message, register
 from common.messages.body import PartName
 from common.messages.geometry import check_unique
 
@@ -41,6 +42,8 @@ class TrackerConfig(Message):
         The fit stops when an iteration moves the model less than this, metres.
     weight_3d, weight_face, weight_hand : float, optional
         Weights of the point cloud, the face and the hands in the fit.
+    stature : float, optional
+        The tracked person's height, 0.5 to 2.05 metres: the body model is scaled to it.
     artificial_ratio : float, optional
         Ratio of artificial (joint) correspondences to measured points, in [0, 1]
         (about 0.4 to 0.7 works).
@@ -59,6 +62,7 @@ class TrackerConfig(Message):
     weight_3d: float | None = attr(default=None)
     weight_face: float | None = attr(default=None)
     weight_hand: float | None = attr(default=None)
+    stature: float | None = attr(default=None)
     artificial_ratio: float | None = attr(default=None)
     parts: list[PartConfig] = element(default_factory=list, tag="part")
 
@@ -66,3 +70,15 @@ class TrackerConfig(Message):
     def _check_parts(self) -> TrackerConfig:
         check_unique((part.name for part in self.parts), "part name")
         return self
+
+
+@register
+class ConfigAck(Answer):
+    """What became of the TrackerConfig ``corr``: ``applied``, or refused with a reason."""
+
+    TAG: ClassVar[str] = "ConfigAck"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "config"
+
+    applied: bool = attr()
+    reason: str | None = element(default=None)

@@ -72,6 +72,9 @@ class Settings:
         Misses in a row after which the track is lost.
     hand_gate : float
         A hand ray farther than this (metres) from both hands is not used.
+    floor : float
+        Points below this height (metres) are the floor, not the body: beside the feet
+        they would pull the lower legs along the floor where the legs show few points.
     density : float
         Points per steradian of the depth sensor (fx · fy): how many points a fully
         visible part would get, for the confidence.
@@ -85,6 +88,7 @@ class Settings:
     lost_confidence: float = 0.15
     lost_frames: int = 5
     hand_gate: float = 0.5
+    floor: float = 0.04
     density: float = 182.0**2
 
 
@@ -210,8 +214,9 @@ class BodyTracker:
         criteria = s.criteria
         if first:
             criteria = dataclasses.replace(criteria, max_iterations=s.first_iterations)
+        points = observation.points
         cues = Cues(
-            points=observation.points,
+            points=points[points[:, 2] > s.floor],
             rays=self._rays(model, observation.features),
             point_weight=s.weights.points,
         )
@@ -226,14 +231,12 @@ class BodyTracker:
         )
         self._misses = self._misses + 1 if miss else 0
         lost = self._misses >= s.lost_frames
-        self._before, self._last = (
-            self._last,
-            (
-                observation.stamp,
-                {k: v.copy() for k, v in model.poses.items()},
-            ),
-        )
         angles = model.posture().angles
+        check = self.checker.check(self.measure(model, angles))
+        if model.bend_hinges_into_range():  # the verdict stays that of the fit as it was
+            angles = model.posture().angles
+        poses = {k: v.copy() for k, v in model.poses.items()}
+        self._before, self._last = self._last, (observation.stamp, poses)
         estimate = Estimate(
             stamp=observation.stamp,
             person=self.person_,
@@ -244,7 +247,7 @@ class BodyTracker:
             iterations=result.iterations,
             residual=result.residual,
             lost=lost,
-            check=self.checker.check(self.measure(model, angles)),
+            check=check,
         )
         if lost:
             self.model_ = None
@@ -344,9 +347,14 @@ class BodyTracker:
     # -- the model from above (TrackerConfig) --
 
     def resize(self, stature: float) -> None:
-        """Scale the current model to a person of ``stature`` metres."""
-        if self.model_ is not None:
-            self.model_.reshape(rescaled(self.model_.shape, stature))
+        """Scale the current model to a person of ``stature`` metres (seed §IV).
+
+        Raises ValueError when nobody is tracked or the stature is outside the person's
+        age class.
+        """
+        if self.model_ is None:
+            raise ValueError(f"stature {stature} m: no person is tracked to give it to")
+        self.model_.reshape(rescaled(self.model_.shape, stature))
 
 
 def _world(model: ArticulatedModel, part: str, local: Array) -> Array:

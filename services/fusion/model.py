@@ -133,21 +133,53 @@ class ArticulatedModel:
         the hinge then reads as bent backwards.  So when the hinge is bent by more than
         ``min_bend``, the part above it is turned so that its x axis is the hinge's axis
         (the normal of the plane the two parts span, on the side the hinge flexes), and
-        the part below likewise.
+        the part below likewise.  A straighter hinge says nothing about the turn: both
+        parts are turned to no twist at their joints (the singular pose's rest).
         """
-        universal = {link.child for link in self.links if link.kind == "universal"}
+        universal = {link.child: link for link in self.links if link.kind == "universal"}
         for link in self.human_links():
             if link.kind != "hinge" or link.parent not in universal:
                 continue
-            assert link.spec is not None
             upper, lower = self.poses[link.parent], self.poses[link.child]
             normal: Points = np.cross(upper[:3, 2], lower[:3, 2])
-            if np.linalg.norm(normal) < np.sin(min_bend):
+            if np.linalg.norm(normal) >= np.sin(min_bend):
+                assert link.spec is not None
+                axis = flexion_sign(link.spec) * normal / np.linalg.norm(normal)
+                for pose in (upper, lower):
+                    turn = float(np.arctan2(axis @ pose[:3, 1], axis @ pose[:3, 0]))
+                    pose[:3, :3] = pose[:3, :3] @ rotation_z(turn)
                 continue
-            axis = flexion_sign(link.spec) * normal / np.linalg.norm(normal)
-            for pose in (upper, lower):
-                turn = float(np.arctan2(axis @ pose[:3, 1], axis @ pose[:3, 0]))
-                pose[:3, :3] = pose[:3, :3] @ rotation_z(turn)
+            for joint in (universal[link.parent], link):  # the upper part first
+                assert joint.spec is not None
+                parent = self.poses[joint.parent][:3, :3]
+                child = self.poses[joint.child]
+                flex, abduct, _ = joint_angles(joint.spec, parent.T @ child[:3, :3])
+                untwisted = np.array([flex, abduct, 0.0])
+                child[:3, :3] = parent @ joint_rotation(joint.spec, untwisted)
+
+    def bend_hinges_into_range(self) -> list[str]:
+        """Bring each hinge's flexion back into its range; the names of those moved.
+
+        Nothing in the ICP keeps a hinge from bending the wrong way where its lower part
+        shows few points (a child's shins at the edge of the sensor's view): the seed
+        leaves joint ranges to future work (§VII).  The lower part is turned about the
+        joint until the flexion is at the nearer end of its range.
+        """
+        moved = []
+        for link in self.human_links():
+            if link.kind != "hinge":
+                continue
+            assert link.spec is not None
+            parent = self.poses[link.parent][:3, :3]
+            child = self.poses[link.child]
+            angles = joint_angles(link.spec, parent.T @ child[:3, :3])
+            low, high = link.spec.limits[0]
+            if low <= angles[0] <= high:
+                continue
+            angles[0] = np.clip(angles[0], low, high)
+            child[:3, :3] = parent @ joint_rotation(link.spec, angles)
+            moved.append(link.name)
+        return moved
 
     # -- changes between frames (seed §IV) --
 

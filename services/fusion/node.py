@@ -5,7 +5,8 @@ with the colour camera's ``sensors/camera/info``, from perception (``perception/
 ``perception/hands``) or, when started with ``--cues truth``, from the simulated world's
 ground truth (``sensors/truth/faces``, ``sensors/truth/hands``: a perfect skin detector, for
 evaluations); and ``fusion/config`` (TrackerConfig for ``fusion``: the quality
-parameters from above).  Out: ``fusion/body`` (BodyModel), stamped with the cloud's stamp.
+parameters from above).  Out: ``fusion/body`` (BodyModel), stamped with the cloud's stamp,
+and ``fusion/config/ack`` (ConfigAck) for each TrackerConfig with an id.
 
 A cloud is fitted with the cues of its own instant: when the faces and hands of its stamp
 have arrived, or, if they are late or missing, when the next cloud comes (with the
@@ -21,7 +22,7 @@ from typing import Literal, TypeVar
 
 from common.bus import Bus
 from common.messages import Spatial
-from common.messages.config import TrackerConfig
+from common.messages.config import ConfigAck, TrackerConfig
 from common.messages.perception import Face, Hand
 from common.messages.sensors import CameraInfo, PointCloud
 from services.fusion.core import BodyTracker, Settings, body_message, configured, observation_of
@@ -52,6 +53,7 @@ class FusionNode:
         self.hands: deque[Hand] = deque(maxlen=KEPT)
         self.waiting: PointCloud | None = None
         self.out = bus.publisher(bus.own("body"), stream=True)
+        self.acks = bus.publisher(bus.own("config", "ack"), stream=False)
         self.fitted = 0
         bus.subscribe(bus.key("sensors", "tof"), PointCloud, self.on_cloud, stream=True)
         bus.subscribe(bus.key("sensors", "tof", "info"), CameraInfo, self.on_tof, stream=True)
@@ -70,10 +72,31 @@ class FusionNode:
         self.tof = info
 
     def on_config(self, config: TrackerConfig) -> None:
-        if config.target != "fusion":
+        """New settings from above; with an id, answered by a ConfigAck.
+
+        A config for another service, or one that cannot be applied (a stature outside
+        the person's age class, a stature while nobody is tracked), changes nothing and
+        is refused with the reason.
+        """
+        try:
+            if config.target != "fusion":
+                raise ValueError(f"TrackerConfig for {config.target!r}: this is fusion")
+            settings = configured(self.tracker.settings, config)
+            if config.stature is not None:
+                self.tracker.resize(config.stature)
+        except ValueError as exc:
+            self.bus.report(self.bus.own("config"), "refused", str(exc), corr=config.id)
+            self._acknowledge(config, str(exc))
             return
-        self.tracker.settings = configured(self.tracker.settings, config)
-        log.info("tracker settings from %s: %s", config.source or "?", self.tracker.settings)
+        self.tracker.settings = settings
+        log.info("tracker settings from %s: %s", config.source or "?", settings)
+        self._acknowledge(config, None)
+
+    def _acknowledge(self, config: TrackerConfig, refused: str | None) -> None:
+        if config.id is not None:
+            ack = ConfigAck(stamp=config.stamp, corr=config.id, applied=refused is None,
+                            reason=refused)  # fmt: skip
+            self.acks.put(ack)
 
     def on_faces(self, faces: Face) -> None:
         self.faces.append(faces)

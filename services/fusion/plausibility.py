@@ -88,27 +88,32 @@ class PlausibilityChecker:
     angle_slack : float
         How far (radians) a joint angle may pass its limit: the limits are those of a
         typical body, and a fit is noisy.
+    stature_slack : float
+        How far (metres) a measured stature may lie outside a class's range and still
+        compete for it: a measurement is a few centimetres off.
     """
 
     def __init__(
         self,
         classes: Mapping[AgeClass, AgeClassSpec] = AGE_CLASSES,
         angle_slack: float = np.radians(15.0),
+        stature_slack: float = 0.04,
     ) -> None:
         self.classes = classes
         self.angle_slack = angle_slack
+        self.stature_slack = stature_slack
 
     def age_class(self, stature: float, head: float, shoulder_width: float) -> AgeClass | None:
         """The class whose head/body and shoulder/body ratios lie nearest, if within bounds.
 
-        Only classes whose stature range holds the stature compete.  The shoulder ratio
+        Only classes whose stature range holds the stature (within the slack) compete.  The shoulder ratio
         gets a wider bound than the head's: girth (build 0.8–1.25) changes the shoulders'
         width, not the head's height.
         """
         best: tuple[float, AgeClass] | None = None
         for name, spec in self.classes.items():
             low, high = spec.stature
-            if not low <= stature <= high:
+            if not low - self.stature_slack <= stature <= high + self.stature_slack:
                 continue
             head_off = _deviation(head / stature, spec.proportions.head) / spec.tolerance
             shoulder_off = _deviation(shoulder_width / stature, spec.proportions.shoulder_width) / (

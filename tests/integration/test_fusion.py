@@ -12,7 +12,7 @@ import pytest
 from common.arrays import Array
 from common.messages import encode
 from common.messages.body import BodyModel
-from common.messages.config import TrackerConfig
+from common.messages.config import ConfigAck, TrackerConfig
 from common.messages.error import Error
 from common.messages.perception import Hand, HandEntry, Point2
 from common.messages.sensors import PointCloud
@@ -172,3 +172,29 @@ def test_settings_from_above_bound_the_iterations(fusion):
         b for a, b in zip(seen[settled - 1 :], seen[settled:], strict=False) if a.person == b.person
     ]
     assert same_track and all(b.iterations <= 2 for b in same_track)
+
+
+def test_a_stature_from_above_rescales_the_body_and_is_acknowledged(fusion):
+    with fusion.client() as bus:
+        bodies, acks, errors = Collector(), Collector(), Collector()
+        bus.subscribe(bus.key("fusion", "body"), BodyModel, bodies, stream=False, capacity=256)
+        bus.subscribe(bus.key("fusion", "config", "ack"), ConfigAck, acks, stream=False)
+        bus.subscribe(bus.key("fusion", "error"), Error, errors, stream=False)
+        config = bus.publisher(bus.key("fusion", "config"), stream=False)
+        with spinning(bus):
+            config.wait_for_subscribers(5)
+            wait_for(lambda: [b for b in bodies.snapshot() if not b.lost], 30)
+            config.put(TrackerConfig(stamp=0.0, target="fusion", id="tall", stature=1.70))
+            config.put(TrackerConfig(stamp=0.0, target="activity", id="elsewhere"))
+            config.put(TrackerConfig(stamp=0.0, target="fusion", id="a-child", stature=1.0))
+            wait_for(lambda: len(acks.snapshot()) >= 3, 15)
+            wait_for(lambda: [b for b in bodies.snapshot() if abs(b.height - 1.70) < 1e-6], 15)
+    answers = {a.corr: a for a in acks.snapshot()}
+    assert answers["tall"].applied
+    assert not answers["elsewhere"].applied and "activity" in answers["elsewhere"].reason
+    assert not answers["a-child"].applied and "adult" in answers["a-child"].reason
+    assert {e.corr for e in errors.snapshot()} >= {"elsewhere", "a-child"}
+    last = bodies.snapshot()[-1]
+    assert abs(last.height - 1.70) < 1e-6  # the refused 1.0 m changed nothing
+    torso = next(p for p in last.parts if p.name == "torso")
+    assert torso.length == pytest.approx(0.30 * 1.70, rel=0.01)  # adult proportions

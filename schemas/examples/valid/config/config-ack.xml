@@ -1,0 +1,1 @@
+<config:ConfigAck xmlns:config="urn:hri:config:1" stamp="1797000102.2" seq="3" source="fusion" corr="cfg-5" applied="true"/>
