@@ -237,3 +237,51 @@ def test_a_copy_is_independent_of_its_original():
     copy.remove("head")
     assert "head" in model.parts and model.poses["head"][0, 3] == 0.0
     assert "neck" in {link.name for link in model.links}
+
+
+# -- what the fit leaves open ------------------------------------------------------------
+
+
+def _bent_knee(model, flexion_deg: float) -> None:
+    """Turn the left shin about the knee's flexion axis (the thigh's x) by ``flexion``."""
+    thigh, shin = model.poses["upper_leg_left"], model.poses["lower_leg_left"]
+    # a knee flexes backwards: about the thigh's -x (common.body: flexion sign -1)
+    shin[:3, :3] = thigh[:3, :3] @ rotation_x(-np.radians(flexion_deg))
+
+
+def test_a_knee_bent_the_wrong_way_is_brought_back_to_straight_and_a_bent_one_is_kept():
+    model = human_model(SHAPE, standing())
+    _bent_knee(model, -40.0)  # hyperextended by 40°: out of its 0–150° range
+    before = at(model.poses["lower_leg_left"], (0, 0, 0))
+    assert model.bend_hinges_into_range() == ["knee_left"]
+    np.testing.assert_allclose(model.posture().angles["knee_left"][0], 0.0, atol=1e-9)
+    np.testing.assert_allclose(at(model.poses["lower_leg_left"], (0, 0, 0)), before)  # at the knee
+
+    _bent_knee(model, 60.0)
+    assert model.bend_hinges_into_range() == []
+    np.testing.assert_allclose(model.posture().angles["knee_left"][0], np.radians(60), atol=1e-9)
+
+
+def test_a_straight_arm_twisted_about_itself_is_untwisted_and_a_bent_one_meets_its_elbow():
+    model = human_model(SHAPE, standing(angles={"shoulder_left": (20, 10, 0)}))
+    ends = {p: at(model.poses[p], (0, 0, model.parts[p].length)) for p in model.parts}
+    upper = model.poses["upper_arm_left"]
+    upper[:3, :3] = upper[:3, :3] @ rotation_z(np.radians(150))  # the twist nothing measures
+    model.settle_twists()
+    twist = model.posture().angles["shoulder_left"][2]
+    assert abs(twist) < 1e-9
+    for part, end in ends.items():  # nothing moved: only a round part turned about itself
+        np.testing.assert_allclose(at(model.poses[part], (0, 0, model.parts[part].length)), end)
+
+    bent = human_model(
+        SHAPE, standing(angles={"shoulder_left": (30, 20, 0), "elbow_left": (70, 0, 0)})
+    )
+    forearm = bent.poses["lower_arm_left"]
+    bent.poses["upper_arm_left"][:3, :3] = bent.poses["upper_arm_left"][:3, :3] @ rotation_z(
+        np.pi
+    )  # half a turn off: the elbow would read as bent backwards
+    bent.settle_twists()
+    angles = bent.posture().angles
+    np.testing.assert_allclose(angles["elbow_left"][0], np.radians(70), atol=1e-6)
+    np.testing.assert_allclose(angles["shoulder_left"], np.radians([30, 20, 0]), atol=1e-6)
+    assert forearm is bent.poses["lower_arm_left"]
