@@ -106,9 +106,9 @@ class PlausibilityChecker:
     def age_class(self, stature: float, head: float, shoulder_width: float) -> AgeClass | None:
         """The class whose head/body and shoulder/body ratios lie nearest, if within bounds.
 
-        Only classes whose stature range holds the stature (within the slack) compete.  The shoulder ratio
-        gets a wider bound than the head's: girth (build 0.8–1.25) changes the shoulders'
-        width, not the head's height.
+        Only classes whose stature range holds the stature (within the slack) compete.
+        The shoulder ratio gets a wider bound than the head's: girth (build 0.8–1.25)
+        changes the shoulders' width, not the head's height.
         """
         best: tuple[float, AgeClass] | None = None
         for name, spec in self.classes.items():
