@@ -58,7 +58,7 @@ lint: $(STAMP)
 	$(VENV)/bin/mypy
 
 test: $(STAMP) lint
-	$(PY) -m pytest -n 2 --cov --cov-branch --cov-report=term:skip-covered $(ARGS)
+	$(PY) -m pytest -n 2 --dist loadgroup --cov --cov-branch --cov-report=term:skip-covered $(ARGS)
 
 bench: $(STAMP)
 	$(PY) -m pytest -m slow $(ARGS) || [ $$? -eq 5 ]  # 5: no slow test yet

@@ -28,6 +28,12 @@ ROOT = Path(__file__).resolve().parents[1]
 _counter = itertools.count()
 
 
+#: Tests that render the simulated world at length (a live system, or many frames) share one
+#: test worker (`make test` runs pytest with ``--dist loadgroup``): two of them side by side
+#: starve each other's services of the CPU, and a camera at half rate misses gestures.
+WORLD = pytest.mark.xdist_group("world")
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -27,9 +27,11 @@ from common.messages.sensors import CameraInfo
 from common.messages.system import SystemState
 from services.sensors.__main__ import load_scenario
 from services.sensors.core import object_base
-from tests.conftest import ROOT, System, service_table, wait_for
+from tests.conftest import ROOT, WORLD, System, service_table, wait_for
 
 SCENARIOS = ROOT / "deploy" / "scenarios"
+
+pytestmark = WORLD
 SERVICES = ("sensors", "scene_model", "perception", "oas", "dialog")
 
 
@@ -217,7 +219,7 @@ def test_brittas_blue_cup_two_regions_the_gesture_picks_one(start):
 
     wait_for(lowered, timeout=15, every=0.0)
     gestures.clear()
-    wait_for(pointing, timeout=15, every=0.0)
+    wait_for(pointing, timeout=25, every=0.0)  # the next bout, or the one after it
     before = len(britta.visited())
     again = britta.say("This is my cup")
     assert again.act == "confirm"

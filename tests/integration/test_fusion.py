@@ -16,8 +16,10 @@ from common.messages.config import ConfigAck, TrackerConfig
 from common.messages.error import Error
 from common.messages.perception import Hand, HandEntry, Point2
 from common.messages.sensors import PointCloud
-from tests.conftest import ROOT, System, service_table, spinning, wait_for
+from tests.conftest import ROOT, WORLD, System, service_table, spinning, wait_for
 from tests.integration.test_sensors import Collector
+
+pytestmark = WORLD
 
 # Bert of bow-and-wave, standing long enough for fusion to find him however long the
 # start takes, then waving.
