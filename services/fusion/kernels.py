@@ -202,3 +202,20 @@ def weighted_sums(
             for j in range(3):
                 out[p, 7 + 3 * i + j] += w * model[k, i] * data[k, j]
     return out
+
+
+def warm_up() -> None:
+    """Compile every kernel now (or load it from the cache), with the types the fit uses.
+
+    The first compilation takes a few seconds; a service calls this before it says it is
+    ready, so that its first frame is not late by that much.
+    """
+    points = np.zeros((1, 3))
+    one = np.zeros(1, dtype=np.int64)
+    flag = np.ones(1, dtype=np.bool_)
+    poses = np.eye(4)[None].copy()
+    sizes = np.ones((1, 7))
+    closest_on_cylinders(points, *(np.ones(1) for _ in range(5)))
+    match(points, one, one, flag, flag, poses, poses, sizes, flag, flag[None], 1, 0.1, 0.1, 1)
+    in_boxes(points, poses, sizes, 0.1)
+    weighted_sums(one, points, points, np.ones(1), 1)

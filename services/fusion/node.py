@@ -25,6 +25,7 @@ from common.messages import Spatial
 from common.messages.config import ConfigAck, TrackerConfig
 from common.messages.perception import Face, Hand
 from common.messages.sensors import CameraInfo, PointCloud
+from services.fusion import kernels
 from services.fusion.core import BodyTracker, Settings, body_message, configured, observation_of
 
 log = logging.getLogger(__name__)
@@ -44,6 +45,7 @@ class FusionNode:
     def __init__(
         self, bus: Bus, cues: CueSource = "perception", settings: Settings | None = None
     ) -> None:
+        kernels.warm_up()
         self.bus = bus
         self.cues = cues
         self.tracker = BodyTracker(settings)

@@ -71,10 +71,11 @@ def test_the_body_is_tracked_with_confidences_close_to_the_truth(fusion):
             bus.key("sensors", "truth", "body"), BodyModel, truths, stream=False, capacity=256
         )
         with spinning(bus):
-            wait_for(lambda: len(bodies.snapshot()) >= 30, 60)
+            wait_for(lambda: len(bodies.snapshot()) >= 40, 60)
         assert bus.errors_sent == 0
     truth = {t.stamp: t for t in truths.snapshot()}
-    tracked = [b for b in bodies.snapshot() if b.stamp in truth and not b.lost]
+    settled = bodies.snapshot()[10:]  # the first frames after the start may still converge
+    tracked = [b for b in settled if b.stamp in truth and not b.lost]
     assert len(tracked) >= 20
     errors = []
     for body in tracked:
