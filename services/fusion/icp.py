@@ -168,7 +168,7 @@ class Criteria:
     sampling: int = 2
     min_points: int = 12
     max_points: int = 100
-    max_distance: float = 0.12
+    max_distance: float = 0.08
     artificial_ratio: float = 0.5
     min_artificial: float = 8.0
     inertia: float = 0.05
