@@ -155,9 +155,33 @@ class Cues:
 class Criteria:
     """The settings of one fit (the seed's configuration values, §IV-B).
 
-    ``granularity`` maps a part to ``off`` (not fitted: it keeps its place on its parent),
-    ``coarse`` (a quarter of the points) or ``fine`` (the default); ``part_weight``
-    multiplies the weight of a part's measured points.
+    Attributes
+    ----------
+    max_iterations : int
+        Iterations at most, 1 to 1000.
+    min_change : float
+        The fit stops when no part's end moved more than this in an iteration, metres.
+    body_margin, limb_margin : float
+        Enlargement of the whole body's box (step 1) and of each part's box (step 2),
+        metres.
+    overlap : {"shared", "exclusive", "adjacent"}
+        Who gets a point in several parts' boxes (step 2).
+    sampling, min_points, max_points : int
+        Step 3: each part keeps every ``sampling``-th of its points, at least
+        ``min_points`` and at most ``max_points`` of them.
+    max_distance : float
+        Pairs farther apart than this are dropped (step 4), metres.
+    artificial_ratio : float
+        Weight of a part's elastic bands over its measured weight (step 6, seed: r in
+        0.4–0.7); ``min_artificial`` is the bands' weight on a part with no measurements.
+    inertia : float
+        A part's pull to where it is, as a share of its measured weight: it keeps what no
+        pair measures (a round part's turn about its axis) from drifting.
+    granularity : mapping of part name to {"off", "coarse", "fine"}
+        ``off``: not fitted, the part rides on its parent; ``coarse``: a quarter of the
+        points; ``fine``: the default.
+    part_weight : mapping of part name to float
+        Multiplies the weight of a part's measured points.
     """
 
     max_iterations: int = 10

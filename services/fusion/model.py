@@ -132,9 +132,10 @@ class ArticulatedModel:
         singularity poses").  Left to the fit, the part may settle half a turn off, and
         the hinge then reads as bent backwards.  So when the hinge is bent by more than
         ``min_bend``, the part above it is turned so that its x axis is the hinge's axis
-        (the normal of the plane the two parts span, on the side the hinge flexes), and
-        the part below likewise.  A straighter hinge says nothing about the turn: both
-        parts are turned to no twist at their joints (the singular pose's rest).
+        (the normal of the plane the two parts span, the way that keeps the joint above
+        in its range of twist), and the part below likewise.  A straighter hinge says
+        nothing about the turn: both parts are turned to no twist at their joints (the
+        singular pose's rest).
         """
         universal = {link.child: link for link in self.links if link.kind == "universal"}
         for link in self.human_links():
@@ -145,6 +146,21 @@ class ArticulatedModel:
             if np.linalg.norm(normal) >= np.sin(min_bend):
                 assert link.spec is not None
                 axis = flexion_sign(link.spec) * normal / np.linalg.norm(normal)
+                # of the two turns that put the hinge's axis on the plane's normal (half a
+                # turn apart), the one that leaves the joint above least twisted: its range
+                # (±90° at a shoulder) holds only that one; a hinge then bent backwards is
+                # the fit's, and bend_hinges_into_range takes it back
+                shoulder = universal[link.parent]
+                assert shoulder.spec is not None
+                parent = self.poses[shoulder.parent][:3, :3]
+                turns = []
+                for sign in (1.0, -1.0):
+                    a = sign * axis
+                    turn = float(np.arctan2(a @ upper[:3, 1], a @ upper[:3, 0]))
+                    turned = upper[:3, :3] @ rotation_z(turn)
+                    twist = joint_angles(shoulder.spec, parent.T @ turned)[2]
+                    turns.append((abs(twist), sign))
+                axis = min(turns)[1] * axis
                 for pose in (upper, lower):
                     turn = float(np.arctan2(axis @ pose[:3, 1], axis @ pose[:3, 0]))
                     pose[:3, :3] = pose[:3, :3] @ rotation_z(turn)
