@@ -258,7 +258,7 @@ def _measured(
     return Measurements(
         stature=noisy(stature),
         head=noisy(shape.parts["head"].length),
-        shoulder_width=noisy(2 * (shape.shoulder_offset + shape.parts["upper_arm_left"].major_top)),
+        shoulder_width=noisy(shape.shoulder_width),
         segments={name: noisy(shape.parts[name].length) for name in arms_and_legs},
         angles={j.name: 0.8 * rng.uniform(j.limits[:, 0], j.limits[:, 1]) for j in BODY_JOINTS},
     )

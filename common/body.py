@@ -226,6 +226,11 @@ class BodyShape:
     foot_height: float
 
     @property
+    def shoulder_width(self) -> float:
+        """Full width across the shoulders (the outsides of the upper arms), metres."""
+        return 2 * (self.shoulder_offset + self.parts["upper_arm_left"].major_top)
+
+    @property
     def leg_length(self) -> float:
         """Hip joint to sole, metres: the pelvis height of the person standing."""
         return self.parts["upper_leg_left"].length + self.parts["lower_leg_left"].length

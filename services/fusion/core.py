@@ -32,7 +32,7 @@ from common.messages.config import TrackerConfig
 from common.messages.geometry import Pose
 from common.messages.perception import Face, Hand
 from common.messages.sensors import CameraInfo, PointCloud
-from services.fusion.icp import Criteria, Cues, Ray, fit
+from services.fusion.icp import Criteria, Cues, Ray, closest_on_ray, fit
 from services.fusion.initial import Detection, find_person, initial_model
 from services.fusion.model import ArticulatedModel, rescaled
 from services.fusion.plausibility import Check, Measurements, PlausibilityChecker
@@ -134,7 +134,8 @@ class Estimate:
     iterations : int
     residual : float
     lost : bool
-        The track is lost: the model is where it was last, not fitted.
+        The track is lost with this frame (too many misses in a row): the next frame
+        looks for a person afresh.
     check : Check
         The plausibility checker's verdict.
     """
@@ -337,9 +338,7 @@ class BodyTracker:
         return Measurements(
             stature=shape.stature,
             head=found.head if found else shape.parts["head"].length,
-            shoulder_width=found.shoulder_width
-            if found
-            else 2 * (shape.shoulder_offset + shape.parts["upper_arm_left"].major_top),
+            shoulder_width=found.shoulder_width if found else shape.shoulder_width,
             segments=segments,
             angles=model.posture().angles if angles is None else angles,
         )
@@ -364,9 +363,8 @@ def _world(model: ArticulatedModel, part: str, local: Array) -> Array:
 
 def _off_ray(feature: Feature, point: Array) -> float:
     """Distance of ``point`` from the feature's ray."""
-    offset = point - feature.origin
-    along = max(float(offset @ feature.direction), 0.0)
-    return float(np.linalg.norm(offset - along * feature.direction))
+    on_ray = closest_on_ray(feature.origin, feature.direction, point)
+    return float(np.linalg.norm(point - on_ray))
 
 
 def _extrapolate(before: Matrix, now: Matrix, share: float) -> Matrix:

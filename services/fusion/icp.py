@@ -111,8 +111,13 @@ class Ray:
 
     def closest(self, point: Array) -> Array:
         """The point of the ray (in front of the camera) nearest to ``point``."""
-        along = max(float((point - self.origin) @ self.direction), 0.0)
-        return self.origin + along * self.direction
+        return closest_on_ray(self.origin, self.direction, point)
+
+
+def closest_on_ray(origin: Array, direction: Array, point: Array) -> Array:
+    """The point of the ray from ``origin`` along the unit ``direction`` nearest ``point``."""
+    along = max(float((point - origin) @ direction), 0.0)
+    return origin + along * direction
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,6 @@ class FusionNode:
         self.waiting: PointCloud | None = None
         self.out = bus.publisher(bus.own("body"), stream=True)
         self.acks = bus.publisher(bus.own("config", "ack"), stream=False)
-        self.fitted = 0
         bus.subscribe(bus.key("sensors", "tof"), PointCloud, self.on_cloud, stream=True)
         bus.subscribe(bus.key("sensors", "tof", "info"), CameraInfo, self.on_tof, stream=True)
         bus.subscribe(bus.own("config"), TrackerConfig, self.on_config, stream=False)
@@ -152,7 +151,9 @@ class FusionNode:
             return
         face = hand = camera = None
         if self.cues != "none":
-            face, hand, camera = self._cues_of(cloud.stamp, complete=False) or (None, None, None)
+            cues = self._cues_of(cloud.stamp, complete=False)
+            assert cues is not None  # not complete: the newest of each, or None each
+            face, hand, camera = cues
         try:
             observation = observation_of(cloud, self.tof, face, hand, camera)
         except ValueError as exc:
@@ -160,6 +161,5 @@ class FusionNode:
             return
         self.tracker.predict(observation.stamp)
         estimate = self.tracker.update(observation)
-        self.fitted += 1
         if estimate is not None:
             self.out.put(body_message(estimate))

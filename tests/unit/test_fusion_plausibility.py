@@ -27,7 +27,7 @@ def measured(shape: BodyShape, angles=None, **changes) -> Measurements:
     values = {
         "stature": shape.stature,
         "head": shape.parts["head"].length,
-        "shoulder_width": 2 * (shape.shoulder_offset + shape.parts["upper_arm_left"].major_top),
+        "shoulder_width": shape.shoulder_width,
         "segments": {name: shape.parts[name].length for name in SEGMENTS},
         "angles": angles or {},
     }

@@ -15,9 +15,10 @@ CORES = sorted(
 )
 FORBIDDEN = ("zenoh", "lxml", "sqlite3", "socket", "subprocess")
 #: Numerical libraries a core may use.  Open3D's own import loads socket and subprocess
-#: (for its web visualiser); what such a library loads for itself is not the core's I/O,
-#: so the probe loads them before it looks.
-NUMERICAL = ("numpy", "open3d")
+#: (for its web visualiser), Numba's loads coverage (and with it sqlite3) when coverage is
+#: installed; what such a library loads for itself is not the core's I/O, so the probe
+#: loads them before it looks.
+NUMERICAL = ("numpy", "open3d", "numba")
 
 
 def test_there_are_cores():
