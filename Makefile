@@ -12,7 +12,7 @@ SETS   ?=
 ARGS   ?=
 DETACH ?=
 
-.PHONY: install up down status test lint bench data samples clean release-examples
+.PHONY: install up down status test lint bench data samples models clean release-examples
 
 install: $(STAMP)
 
@@ -61,6 +61,7 @@ test: $(STAMP) lint
 	$(PY) -m pytest -n 2 --dist loadgroup --cov --cov-branch --cov-report=term:skip-covered $(ARGS)
 
 bench: $(STAMP)
+	$(MAKE) data SETS=activity
 	$(PY) -m pytest -m slow $(ARGS) || [ $$? -eq 5 ]  # 5: no slow test yet
 	$(PY) -m bench > bench/RESULTS.new && mv bench/RESULTS.new bench/RESULTS.md && cat bench/RESULTS.md
 
@@ -68,6 +69,12 @@ bench: $(STAMP)
 # `make data SETS=activity,tracking` builds only those; a sequence already built is kept.
 data: $(STAMP)
 	$(PY) -m services.sensors.datasets --out $(DATA) $(if $(SETS),--sets $(SETS))
+
+# The activity recogniser the service loads (committed: 150 kB), trained from the
+# activity set; the same data give the same file.
+models: $(STAMP)
+	$(MAKE) data SETS=activity
+	$(VENV)/bin/hri activity train --data $(DATA)/activity --out deploy/models/activity.npz
 
 # The small recordings committed in recordings/ (the tests play them).
 samples: $(STAMP)

@@ -8,7 +8,18 @@ from __future__ import annotations
 import datetime
 from pathlib import Path
 
-from bench import bus, codec, dialog, fusion, playback, pointing, scene_model, supervisor, world
+from bench import (
+    activity,
+    bus,
+    codec,
+    dialog,
+    fusion,
+    playback,
+    pointing,
+    scene_model,
+    supervisor,
+    world,
+)
 from bench.report import machine
 
 
@@ -16,7 +27,9 @@ def main() -> None:
     print("# Benchmark results\n")
     print(f"Measured {datetime.date.today().isoformat()} on {machine()}.")
     print("Reproduce with `make bench`.\n")
-    for module in (codec, bus, playback, supervisor, world, scene_model, dialog, pointing, fusion):
+    modules = (codec, bus, playback, supervisor, world, scene_model, dialog, pointing, fusion,
+               activity)  # fmt: skip
+    for module in modules:
         print(module.run())
     # What the figures mean is written by whoever read them last: bench/NOTES.md.
     print((Path(__file__).parent / "NOTES.md").read_text())

@@ -440,6 +440,11 @@ def transform(rotation: Matrix, translation: NDArray[np.float64]) -> Matrix:
 _HANGING = rotation_x(np.pi)
 
 
+def rest_rotation(joint: JointSpec) -> Matrix:
+    """The child's rotation in the parent frame at zero angles (limbs hang down)."""
+    return _HANGING if joint.name.split("_")[0] in ("shoulder", "hip") else np.eye(3)
+
+
 def joint_rotation(joint: JointSpec, angles: NDArray[np.float64]) -> Matrix:
     """Rotation of the child frame in the parent frame for (flexion, abduction, twist).
 
@@ -447,12 +452,10 @@ def joint_rotation(joint: JointSpec, angles: NDArray[np.float64]) -> Matrix:
     axis; abduction and twist are mirrored on the left side.
     """
     flex, abduct, twist = (float(a) for a in angles)
-    base = joint.name.split("_")[0]
     side = joint.side if joint.side else 1
-    rest = _HANGING if base in ("shoulder", "hip") else np.eye(3)
     return (
-        rest
-        @ rotation_x(_FLEX_SIGN.get(base, 1.0) * flex)
+        rest_rotation(joint)
+        @ rotation_x(flexion_sign(joint) * flex)
         @ rotation_y(side * abduct)
         @ rotation_z(side * twist)
     )
@@ -463,21 +466,31 @@ def flexion_sign(joint: JointSpec) -> float:
     return _FLEX_SIGN.get(joint.name.split("_")[0], 1.0)
 
 
+def angle_signs(joint: JointSpec) -> NDArray[np.float64]:
+    """What turns (Rx, Ry, Rz) angles into the joint's (flexion, abduction, twist)."""
+    side = joint.side if joint.side else 1
+    return np.array([flexion_sign(joint), 1.0 / side, 1.0 / side])
+
+
+def xyz_angles(rotation: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(a, b, c) with ``rotation = Rx(a) Ry(b) Rz(c)``, radians, for ``(..., 3, 3)``.
+
+    The (0, 2) entry is sin b, (1, 2) and (2, 2) give a, (0, 0) and (0, 1) give c: exact
+    for |b| < 90°.
+    """
+    m = rotation
+    a = np.arctan2(-m[..., 1, 2], m[..., 2, 2])
+    b = np.arcsin(np.clip(m[..., 0, 2], -1.0, 1.0))
+    c = np.arctan2(-m[..., 0, 1], m[..., 0, 0])
+    return np.stack([a, b, c], axis=-1)
+
+
 def joint_angles(joint: JointSpec, rotation: Matrix) -> NDArray[np.float64]:
     """(flexion, abduction, twist) of the child's rotation in the parent frame, radians.
 
-    The inverse of :func:`joint_rotation`: with the rest rotation taken off, the rotation
-    is Rx(a) Ry(b) Rz(c), whose (0, 2) entry is sin b, (1, 2) and (2, 2) give a, (0, 0) and
-    (0, 1) give c.  Exact for |abduction| < 90°.
+    The inverse of :func:`joint_rotation` for |abduction| < 90°.
     """
-    base = joint.name.split("_")[0]
-    side = joint.side if joint.side else 1
-    rest = _HANGING if base in ("shoulder", "hip") else np.eye(3)
-    m = rest.T @ rotation
-    a = np.arctan2(-m[1, 2], m[2, 2])
-    b = np.arcsin(np.clip(m[0, 2], -1.0, 1.0))
-    c = np.arctan2(-m[0, 1], m[0, 0])
-    return np.array([a * flexion_sign(joint), b / side, c / side])
+    return xyz_angles(rest_rotation(joint).T @ rotation) * angle_signs(joint)
 
 
 @dataclass

@@ -357,6 +357,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     snapshot.add_parser(sub)
     bag.add_parsers(sub)
+    # The application's own commands; each imports its service's code only when it runs.
+    from services.activity import cli as activity
+
+    activity.add_parsers(sub)
     return parser
 
 

@@ -5,8 +5,10 @@ handshake, kick, manipulate, sit, walk towards the camera, wave), plus pointing 
 object and standing idle.  Each activity is a cycle of key postures, interpolated with
 half-cosine ease, repeated a few times between a blend in from the idle posture
 (labelled *initialisation*) and a blend back to it (*finalisation*), as the seed's
-sequences are segmented (lines 6700–6712).  A subject scales speed and amplitude, lets the
-other arm join in a little (handedness variation) and adds smooth joint noise; each
+sequences are segmented (lines 6700–6712); a cycle that starts from the idle posture
+(bow, kick, sit) is labelled *activity* only once it is clearly under way and until it
+clearly ends (:attr:`ActivitySpec.clear`).  A subject scales speed and amplitude, lets
+the other arm join in a little (handedness variation) and adds smooth joint noise; each
 sequence draws its own repetition count, tempo and posture offsets from a seeded
 generator, so that 20 sequences of one activity by two subjects differ as real
 repetitions do.
@@ -96,6 +98,20 @@ class ActivitySpec:
     once: bool = False
     stride: float = 0.0
     one_armed: bool = False
+
+    @property
+    def clear(self) -> tuple[float, float]:
+        """Cycle phases from which, in the first cycle, and until which, in the last, the
+        activity is clearly performed (seed lines 6700–6712).
+
+        A cycle that starts from the idle posture (bow, kick, sit) looks like nothing in
+        particular until it is a third of the time (a quarter of the eased way) to its
+        next key, and again from as far before its return.
+        """
+        if len(self.keys) < 2 or self.keys[0][1]:
+            return 0.0, 1.0
+        start = self.keys[1][0] / 3
+        return start, 1.0 if self.once else 1.0 - (1.0 - self.keys[-1][0]) / 3
 
 
 def _mirror(posture: KeyPosture) -> dict[str, tuple[float, float, float]]:
@@ -417,9 +433,10 @@ class Performance:
         return self.lead_in + self.active + self.lead_out
 
     def phase_at(self, t: float) -> SegmentPhase:
-        if t < self.lead_in:
+        start, end = self.spec.clear if self.activity not in ("point", "idle") else (0.0, 1.0)
+        if t < self.lead_in + start * self.period:
             return "initialisation"
-        if t < self.lead_in + self.active:
+        if t < self.lead_in + self.active - (1.0 - end) * self.period:
             return "activity"
         return "finalisation"
 

@@ -1,0 +1,181 @@
+"""Activity recognition: the seed's Table III, learning speed, the MIFS β sweep, costs.
+
+The protocol is the seed's (lines 6700–6960): the activity set of ``make data`` (11
+activities × 2 subjects × 10 sequences, ground-truth body), five random runs, each
+training on 6 sequences per activity with 4 more to validate and testing on the other
+10, every test activity frame rated correct / ambiguous / incorrect / missed by the 0.7
+firing rule.  The plots go to ``bench/activity-learning.png`` and
+``bench/activity-beta.png``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from bench.report import per_call, table, us
+from common.messages import decode
+from common.messages.body import BodyModel
+from common.recording import Recording
+from services.activity.dataset import Labelled, load_set
+from services.activity.features import FEATURES, BodyFrame, FeatureExtractor
+from services.activity.models import DEFAULT_MODEL, load
+from services.activity.training import TABLE_III, Method, Result, evaluate
+from services.sensors.motions import TABLE_I
+
+HERE = Path(__file__).parent
+DATA = Path(os.environ.get("HRI_DATA", "data")) / "activity"
+JOBS = os.cpu_count() or 1
+#: Training sequences per activity of the learning-speed analysis (seed Fig. 9), with 4
+#: to validate and 6 to test.
+SIZES = (2, 4, 6, 8, 10)
+BETAS = (0.0, 0.05, 0.1, 0.3, 0.6, 1.0)
+
+
+def _row(label: str, ours: tuple[float, ...], seed: tuple[float, ...] | None) -> list[str]:
+    pairs = zip(ours, seed or ours, strict=True)
+    cells = [f"{o:.1f}" + (f" ({s:.1f})" if seed else "") for o, s in pairs]
+    return [label, *cells]
+
+
+def _table_iii(sequences: list[Labelled]) -> tuple[str, list[Result]]:
+    methods = [m for m, _ in TABLE_III] + [Method("kwak-choi", 5)]
+    seed = dict(TABLE_III)
+    results = evaluate(sequences, methods, TABLE_I, runs=5, jobs=JOBS)
+    rows = [_row(r.method.label, r.mean_percent(), seed.get(r.method)) for r in results]
+    return table(
+        "Table III: average recognition rate over five runs, % of test activity frames "
+        "(the seed's figure in brackets)",
+        ["Method", "Correct", "Ambiguous", "Incorrect", "Missed"],
+        rows,
+    ), results
+
+
+def _selected(results: list[Result]) -> str:
+    """Features selected in every one of the five runs (the seed's strong features)."""
+    rows = []
+    for result in results:
+        if result.method.selection not in ("mifs", "hcfs") or result.method.k != 5:
+            continue
+        for activity in TABLE_I:
+            runs = [set(chosen[activity]) for chosen in result.selected]
+            always = set.intersection(*runs)
+            names = ", ".join(FEATURES[c].name for c in sorted(always)) or "none"
+            rows.append([result.method.label, activity, names])
+    return table(
+        "Features selected in all five runs (seed Figs. 10 and 11: the strong features)",
+        ["Method", "Activity", "Features"],
+        rows,
+    )
+
+
+def _learning(sequences: list[Labelled]) -> str:
+    methods = [Method("primitive"), Method("all"), Method("mifs", 5), Method("mifs", 10)]
+    curves: dict[str, list[float]] = {m.label: [] for m in methods}
+    rows = []
+    for size in SIZES:
+        results = evaluate(
+            sequences, methods, TABLE_I, runs=5, train_sequences=size,
+            validation_sequences=4, jobs=JOBS, test_sequences=6,
+        )  # fmt: skip
+        for result in results:
+            correct = result.mean_percent()
+            curves[result.method.label].append(correct[0])
+            rows.append([str(size), result.method.label, *(f"{v:.1f}" for v in correct)])
+    figure, axes = plt.subplots(figsize=(6, 4))
+    for label, values in curves.items():
+        axes.plot(SIZES, values, marker="o", label=label)
+    axes.set_xlabel("training sequences per activity")
+    axes.set_ylabel("correct frames, %")
+    axes.set_title("Learning speed (seed Fig. 9)")
+    axes.grid(alpha=0.3)
+    axes.legend()
+    figure.tight_layout()
+    figure.savefig(HERE / "activity-learning.png", dpi=100, metadata={"Software": None})
+    plt.close(figure)
+    return table(
+        "Learning speed: five runs per size, 4 validation and 6 test sequences per activity "
+        "(plot: bench/activity-learning.png)",
+        ["Training sequences", "Method", "Correct", "Ambiguous", "Incorrect", "Missed"],
+        rows,
+    )
+
+
+def _beta(sequences: list[Labelled]) -> str:
+    methods = [Method("mifs", 10, beta) for beta in BETAS]
+    results = evaluate(sequences, methods, TABLE_I, runs=5, jobs=JOBS)
+    rows, means, spreads = [], [], []
+    for beta, result in zip(BETAS, results, strict=True):
+        correct = [s.correct * 100 for s in result.scores]
+        sizes = [np.mean([len(c) for c in chosen.values()]) for chosen in result.selected]
+        means.append(float(np.mean(correct)))
+        spreads.append(float(np.std(correct)))
+        rows.append([f"{beta:g}", f"{means[-1]:.1f} ± {spreads[-1]:.1f}", f"{np.mean(sizes):.1f}"])
+    figure, axes = plt.subplots(figsize=(6, 4))
+    axes.errorbar(BETAS, means, yerr=spreads, marker="o", capsize=3)
+    axes.set_xlabel("β")
+    axes.set_ylabel("correct frames, %")
+    axes.set_title("MIFS (at most 10 features) against β (seed Fig. 3)")
+    axes.grid(alpha=0.3)
+    figure.tight_layout()
+    figure.savefig(HERE / "activity-beta.png", dpi=100, metadata={"Software": None})
+    plt.close(figure)
+    return table(
+        "MIFS β sweep: at most 10 features, selection stops when none adds information "
+        "(plot: bench/activity-beta.png)",
+        ["β", "Correct, % (mean ± sd of 5 runs)", "Features selected (mean)"],
+        rows,
+    )
+
+
+def _costs(results: list[Result]) -> str:
+    hcfs = float(np.mean(next(r for r in results if r.method.selection == "hcfs").seconds))
+    recognizer, about = load(DEFAULT_MODEL)
+    bodies = [
+        BodyFrame.of(decode(m.data, BodyModel))
+        for m in Recording(DATA / "wave-m-00.mcap")
+        if m.key == "sensors/truth/body"
+    ]
+    span = bodies[-1].stamp - bodies[0].stamp + 1 / 15
+    stream = (
+        dataclasses.replace(b, stamp=b.stamp + span * lap) for lap in range(10**6) for b in bodies
+    )
+    extractor = FeatureExtractor()
+    for _ in range(30):  # a full window
+        extractor.update(next(stream))
+
+    def one_frame() -> None:
+        recognizer.outputs(extractor.update(next(stream)))
+
+    features_and_networks = per_call(one_frame, number=200)
+    networks = per_call(lambda: recognizer.outputs(np.zeros(len(FEATURES))), number=500)
+    return table(
+        "Costs (one core)",
+        ["What", "Seed", "Ours", "Target"],
+        [
+            ["HCFS selecting 5 features for all 11 activities and training (one run, CPU "
+             "time, mean of 5)", "> 24 h", f"{hcfs / 60:.1f} min", "< 10 min"],
+            [f"Features and all 11 networks, per frame ({about.get('method', '?')} model)",
+             "", us(features_and_networks), "≤ 1 ms"],
+            ["of which the 11 networks", "", us(networks), ""],
+        ],
+    )  # fmt: skip
+
+
+def run() -> str:
+    sequences = load_set(DATA)
+    out = ["## Activity recognition (issue 6)\n", __doc__.split("\n\n")[1] + "\n"]
+    text, results = _table_iii(sequences)
+    out += [text, _selected(results), _learning(sequences), _beta(sequences), _costs(results)]
+    return "\n".join(out)
+
+
+if __name__ == "__main__":
+    print(run())

@@ -1,0 +1,235 @@
+"""Training and evaluation of the recogniser, as the seed's experiments ran them.
+
+A :class:`Method` says which features each activity's network reads: the primitive
+set, all 118, or those MIFS, its Kwak–Choi variant or HCFS select per activity
+(seed §IX, lines 6620–6960).  :func:`train` builds a recogniser by one method on a
+split's training and validation sequences; :func:`evaluate` scores methods over the
+seed's five random runs, frame by frame on the test sequences' activity frames, for
+Table III (lines 6930–6940).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from services.activity.core import ActivityRecognizer, Scores, score
+from services.activity.dataset import Labelled, Split, frames, splits
+from services.activity.features import INTRINSIC, PRIMITIVE
+from services.activity.network import FeedForwardNetwork
+from services.activity.selection import HCFS, MIFS
+
+Array = NDArray[np.float64]
+Selection = Literal["primitive", "all", "mifs", "kwak-choi", "hcfs"]
+#: ``progress(task, done, total)``: how far a long step has got.
+Progress = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class Method:
+    """How each activity's features are chosen.
+
+    Attributes
+    ----------
+    selection : {"primitive", "all", "mifs", "kwak-choi", "hcfs"}
+    k : int, optional
+        Features a selector picks at most.
+    beta : float
+        MIFS's β (seed: 0.1).
+    """
+
+    selection: Selection
+    k: int | None = None
+    beta: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.selection not in ("primitive", "all", "mifs", "kwak-choi", "hcfs"):
+            raise ValueError(
+                f"selection must be primitive, all, mifs, kwak-choi or hcfs, found "
+                f"{self.selection!r}"
+            )
+        selects = self.selection in ("mifs", "kwak-choi", "hcfs")
+        if selects and (self.k is None or self.k < 1):
+            raise ValueError(f"{self.selection} needs k ≥ 1 features, found {self.k}")
+        if not selects and self.k is not None:
+            raise ValueError(f"{self.selection} selects nothing; it takes no k")
+
+    @property
+    def label(self) -> str:
+        names = {"primitive": "Primitive", "all": "All features", "mifs": "MIFS",
+                 "kwak-choi": "Kwak-Choi", "hcfs": "HCFS"}  # fmt: skip
+        return names[self.selection] + (f" {self.k} features" if self.k else "")
+
+    @classmethod
+    def parse(cls, text: str) -> Method:
+        """``primitive``, ``all``, or a selector and k: ``mifs5``, ``kwak-choi10``, ``hcfs5``."""
+        text = text.strip().lower()
+        if text in ("primitive", "all"):
+            return cls(text)  # type: ignore[arg-type]
+        for selection in ("kwak-choi", "mifs", "hcfs"):
+            if text.startswith(selection) and text[len(selection) :].isdigit():
+                return cls(selection, int(text[len(selection) :]))
+        raise ValueError(
+            f"unknown method {text!r}: primitive, all, or mifsK, kwak-choiK, hcfsK (e.g. mifs5)"
+        )
+
+
+#: The rows of the seed's Table III, with its figures (correct, ambiguous, incorrect,
+#: missed, %).
+TABLE_III: tuple[tuple[Method, tuple[float, float, float, float]], ...] = (
+    (Method("primitive"), (84.0, 0.8, 0.9, 14.4)),
+    (Method("all"), (98.3, 0.6, 0.0, 1.1)),
+    (Method("mifs", 5), (92.3, 2.1, 0.1, 5.5)),
+    (Method("mifs", 10), (95.7, 1.6, 0.0, 2.7)),
+    (Method("hcfs", 5), (95.2, 0.9, 0.8, 3.1)),
+)
+
+#: The networks HCFS trains to score a candidate set: fewer iterations than the final
+#: network's, as the comparison between candidates needs no more.
+_HCFS_NETWORK = {"max_iter": 60, "patience": 10}
+
+
+def select_features(
+    method: Method,
+    X: Array,
+    y: NDArray[np.bool_],
+    validation: tuple[Array, NDArray[np.bool_]],
+    progress: Callable[[int, int], None] | None = None,
+    random_state: int = 0,
+) -> tuple[int, ...]:
+    """The feature columns one activity's network reads by ``method``, chosen on the
+    training frames ``X`` (n, 119) with ``y`` true on the activity's."""
+    if method.selection == "primitive":
+        return tuple(range(len(PRIMITIVE)))
+    intrinsic = X[:, : len(INTRINSIC)]
+    if method.selection == "all":
+        return tuple(range(len(INTRINSIC)))
+    k = method.k or 1  # Method checks that a selector has its k
+    if method.selection == "hcfs":
+        hcfs = HCFS(lambda: FeedForwardNetwork(random_state=random_state, **_HCFS_NETWORK), k=k)
+        Xv, yv = validation
+        hcfs.fit(intrinsic, y, validation=(Xv[:, : len(INTRINSIC)], yv), progress=progress)
+        return tuple(int(i) for i in hcfs.selected_)
+    variant: Literal["battiti", "kwak-choi"] = (
+        "kwak-choi" if method.selection == "kwak-choi" else "battiti"
+    )
+    mifs = MIFS(k=k, beta=method.beta, variant=variant)
+    return tuple(int(i) for i in mifs.fit(intrinsic, y).selected_)
+
+
+def train(
+    method: Method,
+    split: Split,
+    activities: Sequence[str],
+    progress: Progress | None = None,
+    random_state: int = 0,
+) -> tuple[ActivityRecognizer, dict[str, tuple[int, ...]]]:
+    """A recogniser of ``activities`` trained by ``method`` on the split's training and
+    validation sequences, and the features each activity's network reads."""
+    activities = tuple(activities)
+    X, y = frames(split.train, activities)
+    Xv, yv = frames(split.validation, activities)
+    recognizer = ActivityRecognizer()
+    chosen: dict[str, tuple[int, ...]] = {}
+    for i, activity in enumerate(activities):
+
+        def report(done: int, total: int, name: str = activity) -> None:
+            if progress is not None:
+                progress(f"HCFS {name}", done, total)
+
+        columns = select_features(
+            method, X, y == i, (Xv, yv == i), report, random_state=random_state
+        )
+        recognizer.fit_activity(
+            activity, X, y == i, features=columns, validation=(Xv, yv == i),
+            random_state=random_state,
+        )  # fmt: skip
+        chosen[activity] = columns
+        if progress is not None:
+            progress(f"train {method.label}", i + 1, len(activities))
+    return recognizer, chosen
+
+
+def test(recognizer: ActivityRecognizer, sequences: Sequence[Labelled]) -> Scores:
+    """The frame ratings of the recogniser on the sequences' activity frames."""
+    X, y = frames(sequences, recognizer.activities)
+    return score(recognizer.outputs(X), y, recognizer.threshold)
+
+
+@dataclass(frozen=True)
+class Result:
+    """One method over several runs."""
+
+    method: Method
+    scores: tuple[Scores, ...]
+    selected: tuple[dict[str, tuple[int, ...]], ...]
+    #: CPU seconds each run's selection and training took (one core each).
+    seconds: tuple[float, ...]
+
+    def mean_percent(self) -> tuple[float, float, float, float]:
+        """Correct, ambiguous, incorrect and missed, %, averaged over the runs."""
+        table = np.array([s.as_percent() for s in self.scores])
+        return tuple(float(v) for v in table.mean(axis=0))  # type: ignore[return-value]
+
+
+_Outcome = tuple[Scores, dict[str, tuple[int, ...]], float]
+
+
+def _train_and_test(
+    job: tuple[Method, Split, tuple[str, ...], int], progress: Progress | None = None
+) -> _Outcome:
+    method, split, activities, run = job
+    began = time.process_time()
+    recognizer, chosen = train(method, split, activities, progress, random_state=run)
+    return test(recognizer, split.test), chosen, time.process_time() - began
+
+
+def evaluate(
+    sequences: Sequence[Labelled],
+    methods: Sequence[Method],
+    activities: Sequence[str],
+    runs: int = 5,
+    train_sequences: int = 6,
+    validation_sequences: int = 4,
+    test_sequences: int | None = None,
+    seed: int = 0,
+    jobs: int = 1,
+    progress: Progress | None = None,
+) -> list[Result]:
+    """Every method trained and tested on the same ``runs`` random splits, in ``jobs``
+    processes (``progress`` then hears of each finished run only)."""
+    drawn = splits(
+        sequences, runs, train=train_sequences, validation=validation_sequences,
+        test=test_sequences, seed=seed,
+    )  # fmt: skip
+    work = [(m, split, tuple(activities), run) for m in methods for run, split in enumerate(drawn)]
+    done: list[_Outcome] = []
+    if jobs > 1:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            for outcome in pool.map(_train_and_test, work):
+                done.append(outcome)
+                if progress is not None:
+                    progress("runs", len(done), len(work))
+    else:
+        for job in work:
+            done.append(_train_and_test(job, progress))
+            if progress is not None:
+                progress(job[0].label, job[3] + 1, len(drawn))
+    out = []
+    for i, method in enumerate(methods):
+        mine = done[i * len(drawn) : (i + 1) * len(drawn)]
+        out.append(
+            Result(
+                method,
+                tuple(s for s, _, _ in mine),
+                tuple(c for _, c, _ in mine),
+                tuple(t for _, _, t in mine),
+            )
+        )
+    return out
