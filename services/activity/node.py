@@ -18,6 +18,7 @@ import logging
 from typing import Literal
 
 from common.bus import Bus
+from common.messages.activity import ActivityEvent
 from common.messages.body import BodyModel
 from common.messages.truth import WorldObjects
 from services.activity.core import ActivityCore, ActivityRecognizer, holds_object
@@ -53,8 +54,9 @@ class ActivityNode:
         except ValueError as exc:
             self.bus.report(self.source, "invalid", str(exc))
             return
-        state, *events = out
-        self.states.put(state)
-        for event in events:
-            log.info("person %d: %s %s", model.person, event.activity, event.phase)  # type: ignore[attr-defined]
-            self.events.put(event)
+        for message in out:  # a lost model's update has events only
+            if isinstance(message, ActivityEvent):
+                log.info("person %d: %s %s", model.person, message.activity, message.phase)
+                self.events.put(message)
+            else:
+                self.states.put(message)

@@ -135,3 +135,35 @@ def test_bad_body_models_give_an_error_and_the_service_goes_on(activity, recordi
     assert any("NaN" in r for r in reasons), reasons
     assert any("part" in r for r in reasons), reasons
     assert all(np.isfinite(o.value) for s in states.snapshot() for o in s.outputs)
+
+
+def test_a_lost_body_ends_its_activity_on_the_event_key(activity, recording):
+    labels = _labels(recording)
+    waving = [
+        decode(m.data, BodyModel).model_copy(update={"person": 9})
+        for m in Recording(recording)
+        if m.key == "sensors/truth/body" and labels[m.publish_time_ns / 1e9].activity == "wave"
+    ]
+    with activity.client() as bus:
+        states, events = Collector(), Collector()
+        bus.subscribe(bus.key("activity", "state"), ActivityState, states, stream=False,
+                      capacity=1024)  # fmt: skip
+        bus.subscribe(bus.key("activity", "event"), ActivityEvent, events, stream=False)
+        publisher = bus.publisher(bus.key("sensors", "truth", "body"), stream=False)
+        mine = lambda: [e for e in events.snapshot() if e.person == 9]  # noqa: E731
+        with spinning(bus):
+            for model in waving:  # one at a time: a stream keeps only the newest
+                publisher.put(model)
+                wait_for(lambda m=model: [s for s in states.snapshot() if s.stamp == m.stamp],
+                         timeout=10)  # fmt: skip
+                if any(e.phase == "began" for e in mine()):
+                    break
+            (began,) = mine()
+            assert began.activity == "wave"
+            lost = model.model_copy(update={"stamp": model.stamp + 0.1, "lost": True})
+            publisher.put(lost)
+            wait_for(lambda: len(mine()) == 2, timeout=10)
+        assert bus.errors_sent == 0  # every document on activity/state was an ActivityState
+    ended = mine()[1]
+    assert (ended.activity, ended.phase, ended.stamp) == ("wave", "ended", lost.stamp)
+    assert not [s for s in states.snapshot() if s.stamp == lost.stamp]
