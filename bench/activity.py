@@ -4,14 +4,19 @@ The protocol is the seed's (lines 6700–6960): the activity set of ``make data`
 activities × 2 subjects × 10 sequences, ground-truth body), five random runs, each
 training on 6 sequences per activity with 4 more to validate and testing on the other
 10, every test activity frame rated correct / ambiguous / incorrect / missed by the 0.7
-firing rule.  The plots go to ``bench/activity-learning.png`` and
-``bench/activity-beta.png``.
+firing rule.  Beside it, ours: how often a network fires on the idle frames around each
+performance (false alarms), trained as the seed (activity frames alone) and as the
+service's model is (the idle frames too); and the same table when the body comes from
+the pipeline, each sequence rendered as time-of-flight clouds and camera cues and
+tracked by the fusion service's tracker.  The plots go to ``bench/activity-learning.png``
+and ``bench/activity-beta.png``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import matplotlib
@@ -20,6 +25,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from bench.fusion import frames_of
 from bench.report import per_call, table, us
 from common.messages import decode
 from common.messages.body import BodyModel
@@ -28,6 +34,8 @@ from services.activity.dataset import Labelled, load_set
 from services.activity.features import FEATURES, BodyFrame, FeatureExtractor
 from services.activity.models import DEFAULT_MODEL, load
 from services.activity.training import TABLE_III, Method, Result, evaluate
+from services.fusion.core import BodyTracker, body_message
+from services.sensors.datasets import Sequence, activity_set
 from services.sensors.motions import TABLE_I
 
 HERE = Path(__file__).parent
@@ -45,17 +53,62 @@ def _row(label: str, ours: tuple[float, ...], seed: tuple[float, ...] | None) ->
     return [label, *cells]
 
 
-def _table_iii(sequences: list[Labelled]) -> tuple[str, list[Result]]:
+def _table_iii(sequences: list[Labelled], title: str) -> tuple[str, list[Result]]:
     methods = [m for m, _ in TABLE_III] + [Method("kwak-choi", 5)]
     seed = dict(TABLE_III)
     results = evaluate(sequences, methods, TABLE_I, runs=5, jobs=JOBS)
+    (rest,) = evaluate(sequences, [Method("all")], TABLE_I, runs=5, jobs=JOBS, rest=True)
     rows = [_row(r.method.label, r.mean_percent(), seed.get(r.method)) for r in results]
+    rows.append(_row("All features, idle frames learnt too", rest.mean_percent(), None))
+    for row, result in zip(rows, [*results, rest], strict=True):
+        alarms = result.false_alarms_percent()
+        row.append("-" if alarms is None else f"{alarms:.1f}")
     return table(
-        "Table III: average recognition rate over five runs, % of test activity frames "
-        "(the seed's figure in brackets)",
-        ["Method", "Correct", "Ambiguous", "Incorrect", "Missed"],
+        f"Table III{title}: average recognition rate over five runs, % of test activity "
+        "frames (the seed's figure in brackets); false alarms: % of the idle frames with a "
+        "network firing (ours)",
+        ["Method", "Correct", "Ambiguous", "Incorrect", "Missed", "False alarms"],
         rows,
     ), results
+
+
+def _tracked(sequence: Sequence) -> tuple[Labelled, int]:
+    """A sequence as the pipeline sees it (the fusion tracker's body models from rendered
+    clouds and camera cues, the features of those), and how many of its activity frames
+    had no tracked body (those are left out: nothing to recognise)."""
+    tracker = BodyTracker()
+    extractor = FeatureExtractor()
+    rows, labels, phases, untracked = [], [], [], 0
+    for frame in frames_of(sequence):
+        tracker.predict(frame.observation.stamp)
+        estimate = tracker.update(frame.observation)
+        if estimate is None or estimate.lost:
+            extractor.reset()
+            untracked += frame.label.phase == "activity" and frame.label.activity != "idle"
+            continue
+        rows.append(extractor.update(BodyFrame.of(body_message(estimate))))
+        labels.append(frame.label.activity)
+        phases.append(frame.label.phase)
+    activity, subject = sequence.labels["activity"], sequence.labels["subject"]
+    labelled = Labelled(
+        sequence.name, activity, subject, np.array(rows), np.array(labels), np.array(phases)
+    )
+    return labelled, untracked
+
+
+def _table_iii_tracked() -> str:
+    chosen = [s for s in activity_set() if s.labels["activity"] in TABLE_I]
+    with ProcessPoolExecutor(JOBS) as pool:
+        tracked = list(pool.map(_tracked, chosen))
+    sequences = [labelled for labelled, _ in tracked]
+    active = sum(int(s.active.sum()) for s in sequences)
+    untracked = sum(n for _, n in tracked)
+    text, _ = _table_iii(
+        sequences,
+        f" from the fusion tracker's body ({100 * active / (active + untracked):.1f} % of the "
+        "activity frames tracked; the rest left out)",
+    )
+    return text
 
 
 def _selected(results: list[Result]) -> str:
@@ -156,15 +209,16 @@ def _costs(results: list[Result]) -> str:
 
     features_and_networks = per_call(one_frame, number=200)
     networks = per_call(lambda: recognizer.outputs(np.zeros(len(FEATURES))), number=500)
+    n = len(recognizer.activities)
     return table(
         "Costs (one core)",
         ["What", "Seed", "Ours", "Target"],
         [
             ["HCFS selecting 5 features for all 11 activities and training (one run, CPU "
              "time, mean of 5)", "> 24 h", f"{hcfs / 60:.1f} min", "< 10 min"],
-            [f"Features and all 11 networks, per frame ({about.get('method', '?')} model)",
+            [f"Features and all {n} networks, per frame ({about.get('method', '?')} model)",
              "", us(features_and_networks), "≤ 1 ms"],
-            ["of which the 11 networks", "", us(networks), ""],
+            [f"of which the {n} networks", "", us(networks), ""],
         ],
     )  # fmt: skip
 
@@ -172,8 +226,9 @@ def _costs(results: list[Result]) -> str:
 def run() -> str:
     sequences = load_set(DATA)
     out = ["## Activity recognition (issue 6)\n", __doc__.split("\n\n")[1] + "\n"]
-    text, results = _table_iii(sequences)
-    out += [text, _selected(results), _learning(sequences), _beta(sequences), _costs(results)]
+    text, results = _table_iii(sequences, "")
+    out += [text, _table_iii_tracked(), _selected(results), _learning(sequences),
+            _beta(sequences), _costs(results)]  # fmt: skip
     return "\n".join(out)
 
 

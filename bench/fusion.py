@@ -42,10 +42,11 @@ from common.body import AGE_CLASSES, AgeClass, body_shape, feature_points, forwa
 from common.body import JOINTS as BODY_JOINTS
 from common.messages.body import BodyModel
 from common.messages.sensors import PointCloud
+from common.messages.truth import ActivityLabel
 from services.fusion.core import BodyTracker, Observation, Settings, observation_of
 from services.fusion.plausibility import Measurements, PlausibilityChecker
 from services.sensors.core import World
-from services.sensors.datasets import fusion_set
+from services.sensors.datasets import Sequence, fusion_set
 from services.sensors.scenario import parse_scenario
 from tests.conftest import ROOT, System, service_table, wait_for
 
@@ -70,12 +71,13 @@ MODES = ("3D only", "2D only", "fused")
 class Frame:
     observation: Observation
     truth: dict[str, np.ndarray]
+    label: ActivityLabel
 
 
-def _frames(name: str) -> Iterator[Frame]:
-    """The sequence's frames: the observation as the node makes it, and the joint truth."""
-    sequence = next(s for s in fusion_set() if s.name == name)
-    world = World(parse_scenario(sequence.scenario, name))
+def frames_of(sequence: Sequence) -> Iterator[Frame]:
+    """A one-person sequence's frames at 15 Hz: the observation as the fusion node makes
+    it, the joint truth and the activity label."""
+    world = World(parse_scenario(sequence.scenario, sequence.name))
     for k in range(int(world.duration * RATE)):
         t = k / RATE
         tof, camera = dict(world.tof(t)), dict(world.camera(t))
@@ -85,7 +87,8 @@ def _frames(name: str) -> Iterator[Frame]:
         )  # fmt: skip
         ((actor, frame, _),) = world.people_at(t)
         shape = actor.subject.shape
-        yield Frame(observation, feature_points(shape, forward_kinematics(shape, frame.posture)))
+        truth = feature_points(shape, forward_kinematics(shape, frame.posture))
+        yield Frame(observation, truth, tof["truth/activity"])  # type: ignore[arg-type]
 
 
 Errors = list[dict[str, float] | None]
@@ -132,7 +135,7 @@ def classify(errors: Errors) -> int:
 
 
 def _evaluate(name: str) -> tuple[str, dict[str, tuple[Errors, list[bool]]]]:
-    frames = list(_frames(name))
+    frames = list(frames_of(next(s for s in fusion_set() if s.name == name)))
     compared = name.split("-")[0] in ("bow", "wave")
     return name, {mode: _track(frames, mode) for mode in (MODES if compared else ("fused",))}
 

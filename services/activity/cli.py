@@ -1,10 +1,12 @@
 """``hri activity train`` and ``hri activity eval``: the recogniser's training and Table III.
 
-``train`` learns every activity's network from the whole activity data set (per
-activity, four sequences held out for validation) by one method and writes the model
-file the service loads.  ``eval`` runs the seed's protocol (five random runs, half the
-sequences to train and validate, half to test) for each method asked for and prints the
-frame ratings beside the seed's Table III.
+``train`` learns the network of every activity of the data set (Table I's and pointing)
+from the whole set (per activity, four sequences held out for validation), on the
+activity frames and, as every network's negatives, the idle ones, by one method; it
+writes the model file the service loads.  ``eval`` runs the seed's protocol (Table I's
+activities; five random runs, half the sequences to train and validate, half to test;
+the activity frames alone) for each method asked for and prints the frame ratings beside
+the seed's Table III.
 """
 
 from __future__ import annotations
@@ -36,6 +38,13 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument("--out", type=Path, default=DEFAULT_MODEL, help="model file to write")
     p.add_argument("--seed", type=int, default=0, help="seeds the networks' initial weights")
+    p.add_argument(
+        "--rest",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="learn from the idle frames too, as negatives of every network (default; "
+        "--no-rest: the activity frames alone, as the seed)",
+    )
     p.set_defaults(standalone=_train)
 
     p = commands.add_parser("eval", help="the seed's Table III on the activity set")
@@ -47,6 +56,11 @@ def add_parsers(sub: Any) -> None:
     )
     p.add_argument("--runs", type=int, default=5, help="random splits (default 5)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="processes")
+    p.add_argument(
+        "--rest",
+        action="store_true",
+        help="train on the idle frames too (the seed's protocol, the default, does not)",
+    )
     p.set_defaults(standalone=_eval)
 
 
@@ -95,20 +109,25 @@ def _train(args: argparse.Namespace, stop: threading.Event) -> int:
     from services.activity.dataset import splits
     from services.activity.features import FEATURES
     from services.activity.training import test, train
-    from services.sensors.motions import TABLE_I
+    from services.sensors.motions import ACTIVITIES
 
     method = _method(args.method)
     sequences = _sequences(args.data)
+    performed = {s.activity for s in sequences}
+    activities = [a for a in ACTIVITIES if a in performed and a != "idle"]
     try:
         (split,) = splits(sequences, runs=1, train=16, validation=4, test=0, seed=args.seed)
     except ValueError as error:
         raise CliError(f"{args.data}: {error}") from None
-    recognizer, chosen = train(method, split, TABLE_I, _Bars(), random_state=args.seed)
+    recognizer, chosen = train(
+        method, split, activities, _Bars(), random_state=args.seed, rest=args.rest
+    )
     about = {
         "method": method.label,
         "data": str(args.data),
         "sequences": len(sequences),
         "seed": args.seed,
+        "rest": args.rest,
         "features": {a: [FEATURES[c].name for c in cols] for a, cols in chosen.items()},
     }
     models.save(args.out, recognizer, about)
@@ -117,7 +136,9 @@ def _train(args: argparse.Namespace, stop: threading.Event) -> int:
     _out(
         "on its own training frames: correct {:.1f} %, ambiguous {:.1f} %, incorrect {:.1f} %, "
         "missed {:.1f} %".format(*seen.as_percent())
-    )
+        + ("" if seen.false_alarms is None else f"; fired on {100 * seen.false_alarms:.1f} % "
+           "of the idle frames")
+    )  # fmt: skip
     if method.selection not in ("primitive", "all"):
         for activity, names in about["features"].items():
             _out(f"  {activity}: {', '.join(names)}")
@@ -137,8 +158,9 @@ def _eval(args: argparse.Namespace, stop: threading.Event) -> int:
     sequences = _sequences(args.data)
     try:
         results = evaluate(
-            sequences, methods, TABLE_I, runs=args.runs, jobs=args.jobs, progress=_Bars()
-        )
+            sequences, methods, TABLE_I, runs=args.runs, jobs=args.jobs, progress=_Bars(),
+            rest=args.rest,
+        )  # fmt: skip
     except ValueError as error:
         raise CliError(f"{args.data}: {error}") from None
     _out(table_iii(results, {m: figures for m, figures in TABLE_III}, args.runs))
@@ -146,13 +168,15 @@ def _eval(args: argparse.Namespace, stop: threading.Event) -> int:
 
 
 def table_iii(results: list[Any], seed: dict[Any, tuple[float, ...]], runs: int) -> str:
-    """Our rows beside the seed's, as markdown."""
+    """Our rows beside the seed's, as markdown, with how often a network fired on the
+    idle frames (ours: the seed's data had none)."""
     lines = [
         f"Average recognition rate over {runs} run(s), % of test activity frames "
-        "(seed's Table III in brackets)",
+        "(seed's Table III in brackets); false alarms: % of the idle frames with a network "
+        "firing",
         "",
-        "| Method | Correct | Ambiguous | Incorrect | Missed |",
-        "|---|---|---|---|---|",
+        "| Method | Correct | Ambiguous | Incorrect | Missed | False alarms |",
+        "|---|---|---|---|---|---|",
     ]
     for result in results:
         ours = result.mean_percent()
@@ -161,5 +185,7 @@ def table_iii(results: list[Any], seed: dict[Any, tuple[float, ...]], runs: int)
             f"{o:.1f}" + (f" ({t:.1f})" if theirs else "")
             for o, t in zip(ours, theirs or ours, strict=True)
         ]
+        alarms = result.false_alarms_percent()
+        cells.append("-" if alarms is None else f"{alarms:.1f}")
         lines.append(f"| {result.method.label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -265,13 +265,18 @@ class ActivityRecognizer:
 
 @dataclass(frozen=True)
 class Scores:
-    """How the frames of a test were rated (seed lines 6905–6925), as shares of them."""
+    """How the frames of a test were rated (seed lines 6905–6925), as shares of them.
+
+    ``false_alarms`` is ours: the share of the idle frames on which a network fired
+    (None when the test had none).
+    """
 
     correct: float
     ambiguous: float
     incorrect: float
     missed: float
     frames: int
+    false_alarms: float | None = None
 
     def as_percent(self) -> tuple[float, float, float, float]:
         return tuple(100 * v for v in (self.correct, self.ambiguous, self.incorrect, self.missed))  # type: ignore[return-value]

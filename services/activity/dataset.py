@@ -1,8 +1,9 @@
 """The activity data set as the recogniser learns from it: features and labels per frame.
 
 ``make data SETS=activity`` renders the seed's protocol (11 activities × 2 subjects ×
-10 sequences, lines 6670–6700) into ``data/activity/``: an ``index.json`` and one
-recording per sequence with the body truth (``sensors/truth/body``) and the frame labels
+10 sequences, lines 6670–6700; and as many of pointing, each performance between spells
+of idling) into ``data/activity/``: an ``index.json`` and one recording per sequence
+with the body truth (``sensors/truth/body``) and the frame labels
 (``sensors/truth/activity``).  :func:`load_set` reads it back as :class:`Labelled`
 sequences, each frame's features computed as the running service computes them, and
 :func:`splits` draws the seed's five random runs (lines 6714–6735): per activity and
@@ -40,7 +41,11 @@ class Labelled:
     Attributes
     ----------
     name, activity, subject : str
+        ``activity`` is the one the sequence performs (``idle`` if it only stands).
     features : ndarray (n, 119)
+    labels : ndarray (n,) of str
+        Each frame's activity: the sequence's, or ``idle`` while the person stands before
+        and after it.
     phases : ndarray (n,) of str
         ``initialisation``, ``activity`` or ``finalisation``.
     """
@@ -49,13 +54,19 @@ class Labelled:
     activity: str
     subject: str
     features: Array
+    labels: NDArray[np.str_]
     phases: NDArray[np.str_]
 
     @property
     def active(self) -> NDArray[np.bool_]:
         """The frames where the activity is clearly performed (the seed trains and tests on
         these only)."""
-        return self.phases == "activity"
+        return (self.phases == "activity") & (self.labels == self.activity)
+
+    @property
+    def resting(self) -> NDArray[np.bool_]:
+        """The frames where the person stands idle: no network should fire."""
+        return self.labels == "idle"
 
 
 def load_sequence(path: Path, windows: Windows | None = None) -> Labelled:
@@ -84,11 +95,13 @@ def load_sequence(path: Path, windows: Windows | None = None) -> Labelled:
     extractor = FeatureExtractor(windows)
     features = np.array([extractor.update(BodyFrame.of(bodies[s])) for s in stamps])
     first = labels[stamps[0]]
+    performed = [labels[s].activity for s in stamps if labels[s].activity != "idle"]
     return Labelled(
         name=first.sequence or path.stem,
-        activity=first.activity,
+        activity=performed[0] if performed else "idle",
         subject=first.subject or "",
         features=features,
+        labels=np.array([labels[s].activity for s in stamps]),
         phases=np.array([labels[s].phase for s in stamps]),
     )
 
@@ -188,10 +201,11 @@ def splits(
 
 
 def frames(
-    sequences: Iterable[Labelled], activities: tuple[str, ...]
+    sequences: Iterable[Labelled], activities: tuple[str, ...], rest: bool = False
 ) -> tuple[Array, NDArray[np.int64]]:
     """The activity frames of the sequences: features (n, 119) and the column of each
-    frame's activity in ``activities``."""
+    frame's activity in ``activities``; with ``rest``, also the idle frames, as -1 (no
+    activity)."""
     X, y = [], []
     sequences = list(sequences)
     if not sequences:
@@ -199,4 +213,7 @@ def frames(
     for sequence in sequences:
         X.append(sequence.features[sequence.active])
         y.append(np.full(int(sequence.active.sum()), activities.index(sequence.activity)))
+        if rest:
+            X.append(sequence.features[sequence.resting])
+            y.append(np.full(int(sequence.resting.sum()), -1))
     return np.concatenate(X), np.concatenate(y).astype(np.int64)

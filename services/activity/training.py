@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -129,12 +129,17 @@ def train(
     activities: Sequence[str],
     progress: Progress | None = None,
     random_state: int = 0,
+    rest: bool = False,
 ) -> tuple[ActivityRecognizer, dict[str, tuple[int, ...]]]:
     """A recogniser of ``activities`` trained by ``method`` on the split's training and
-    validation sequences, and the features each activity's network reads."""
+    validation sequences, and the features each activity's network reads.
+
+    The seed trains on the activity frames alone; with ``rest`` the idle frames are every
+    network's negatives too, as a recogniser that runs all day needs.
+    """
     activities = tuple(activities)
-    X, y = frames(split.train, activities)
-    Xv, yv = frames(split.validation, activities)
+    X, y = frames(split.train, activities, rest)
+    Xv, yv = frames(split.validation, activities, rest)
     recognizer = ActivityRecognizer()
     chosen: dict[str, tuple[int, ...]] = {}
     for i, activity in enumerate(activities):
@@ -157,9 +162,16 @@ def train(
 
 
 def test(recognizer: ActivityRecognizer, sequences: Sequence[Labelled]) -> Scores:
-    """The frame ratings of the recogniser on the sequences' activity frames."""
-    X, y = frames(sequences, recognizer.activities)
-    return score(recognizer.outputs(X), y, recognizer.threshold)
+    """The frame ratings of the recogniser on the sequences' activity frames, and how
+    often it fired on their idle frames."""
+    X, y = frames(sequences, recognizer.activities, rest=True)
+    outputs = recognizer.outputs(X)
+    idle = y < 0
+    scores = score(outputs[~idle], y[~idle], recognizer.threshold)
+    if not idle.any():
+        return scores
+    fired = (outputs[idle] > recognizer.threshold).any(axis=1)
+    return replace(scores, false_alarms=float(fired.mean()))
 
 
 @dataclass(frozen=True)
@@ -177,16 +189,22 @@ class Result:
         table = np.array([s.as_percent() for s in self.scores])
         return tuple(float(v) for v in table.mean(axis=0))  # type: ignore[return-value]
 
+    def false_alarms_percent(self) -> float | None:
+        """Idle frames on which a network fired, %, averaged over the runs (None without
+        idle frames)."""
+        shares = [s.false_alarms for s in self.scores if s.false_alarms is not None]
+        return 100 * float(np.mean(shares)) if shares else None
+
 
 _Outcome = tuple[Scores, dict[str, tuple[int, ...]], float]
 
 
 def _train_and_test(
-    job: tuple[Method, Split, tuple[str, ...], int], progress: Progress | None = None
+    job: tuple[Method, Split, tuple[str, ...], int, bool], progress: Progress | None = None
 ) -> _Outcome:
-    method, split, activities, run = job
+    method, split, activities, run, rest = job
     began = time.process_time()
-    recognizer, chosen = train(method, split, activities, progress, random_state=run)
+    recognizer, chosen = train(method, split, activities, progress, random_state=run, rest=rest)
     return test(recognizer, split.test), chosen, time.process_time() - began
 
 
@@ -201,14 +219,18 @@ def evaluate(
     seed: int = 0,
     jobs: int = 1,
     progress: Progress | None = None,
+    rest: bool = False,
 ) -> list[Result]:
-    """Every method trained and tested on the same ``runs`` random splits, in ``jobs``
-    processes (``progress`` then hears of each finished run only)."""
+    """Every method trained (with ``rest``: on the idle frames too, see :func:`train`) and
+    tested on the same ``runs`` random splits of the sequences of ``activities``, in
+    ``jobs`` processes (``progress`` then hears of each finished run only)."""
     drawn = splits(
-        sequences, runs, train=train_sequences, validation=validation_sequences,
-        test=test_sequences, seed=seed,
+        [s for s in sequences if s.activity in activities], runs, train=train_sequences,
+        validation=validation_sequences, test=test_sequences, seed=seed,
     )  # fmt: skip
-    work = [(m, split, tuple(activities), run) for m in methods for run, split in enumerate(drawn)]
+    work = [
+        (m, split, tuple(activities), run, rest) for m in methods for run, split in enumerate(drawn)
+    ]
     done: list[_Outcome] = []
     if jobs > 1:
         with ProcessPoolExecutor(max_workers=jobs) as pool:

@@ -7,7 +7,9 @@ was made.  The sets follow the seed's protocols:
 
 - ``activity``: the 11 activities of Table I × 2 subjects (one male, one female) × 10
   sequences, each labelled frame by frame (seed lines 6670–6720): body truth only, as the
-  seed's motion-capture data.
+  seed's motion-capture data; and as many of pointing.  Each performance stands between
+  two spells of idling, which the seed's protocol leaves out and a running recogniser
+  must stay quiet on.
 - ``tracking``: colour images with ground-truth ellipses for the 2D trackers under clutter,
   occlusion by a passing person, an illumination change, sudden motion, two people and a
   close head (seed lines 3375–3520).
@@ -178,20 +180,26 @@ def _performer(person: dict[str, Any], activity: str, rep: int, pid: int = 1) ->
 def _chair_for(scenario: dict[str, Any]) -> None:
     """A chair behind a person who sits down, facing the way they face (the robot)."""
     person = scenario["people"][0]
-    if person["script"][0]["activity"] == "sit":
+    if any(step["activity"] == "sit" for step in person["script"]):
         x, y = person["start"]
         scenario["chairs"] = [{"centre": [x + 0.2, y], "heading": 90.0}]
 
 
 def activity_set() -> list[Sequence]:
+    """Table I's activities and pointing, each between two spells of standing idle (1–1.6 s):
+    the frames a recogniser must stay quiet on."""
     out = []
-    for a, activity in enumerate(TABLE_I):
+    for a, activity in enumerate((*TABLE_I, "point")):
         for s, person in enumerate((MALE, FEMALE)):
             for rep in range(10):
                 name = f"{activity}-{person['name'][-1]}-{rep:02d}"
-                scenario = _room(
-                    1000 * s + 10 * a + rep, name, people=[_performer(person, activity, rep)]
-                )
+                performer = _performer(person, activity, rep)
+                performer["script"] = [
+                    {"activity": "idle", "duration": 1.0 + 0.2 * (rep % 4)},
+                    *performer["script"],
+                    {"activity": "idle", "duration": 1.0 + 0.2 * ((rep + 2) % 4)},
+                ]
+                scenario = _room(1000 * s + 10 * a + rep, name, people=[performer])
                 _chair_for(scenario)
                 out.append(
                     Sequence(

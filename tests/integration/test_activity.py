@@ -89,7 +89,7 @@ def test_the_activities_of_a_recording_are_recognised(activity, recording):
         right = [s for s in frames if s.recognised == truth]
         assert len(frames) >= 15
         assert len(right) >= 0.8 * len(frames), (truth, [s.recognised for s in frames])
-    assert all(len(s.outputs) == 11 for _, s in rated)
+    assert all(len(s.outputs) == 12 for _, s in rated)  # Table I's and pointing
     began = {e.activity: e for e in events.snapshot() if e.phase == "began"}
     assert {"wave", "bow"} <= set(began), [(e.activity, e.phase) for e in events.snapshot()]
     assert began["wave"].stamp < began["bow"].stamp
@@ -156,14 +156,16 @@ def test_a_lost_body_ends_its_activity_on_the_event_key(activity, recording):
                 publisher.put(model)
                 wait_for(lambda m=model: [s for s in states.snapshot() if s.stamp == m.stamp],
                          timeout=10)  # fmt: skip
-                if any(e.phase == "began" for e in mine()):
+                if any(e.activity == "wave" for e in mine()):
                     break
-            (began,) = mine()
-            assert began.activity == "wave"
+            phases = {e.activity: e.phase for e in mine()}
+            active = {a for a, phase in phases.items() if phase == "began"}
+            assert "wave" in active, mine()
             lost = model.model_copy(update={"stamp": model.stamp + 0.1, "lost": True})
             publisher.put(lost)
-            wait_for(lambda: len(mine()) == 2, timeout=10)
+            ended = lambda: [e for e in mine() if e.stamp == lost.stamp]  # noqa: E731
+            wait_for(lambda: len(ended()) == len(active), timeout=10)
         assert bus.errors_sent == 0  # every document on activity/state was an ActivityState
-    ended = mine()[1]
-    assert (ended.activity, ended.phase, ended.stamp) == ("wave", "ended", lost.stamp)
+    assert {e.activity for e in ended()} == active
+    assert all(e.phase == "ended" for e in ended())
     assert not [s for s in states.snapshot() if s.stamp == lost.stamp]

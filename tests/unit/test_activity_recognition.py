@@ -447,7 +447,8 @@ def test_from_arrays_refuses_models_it_cannot_use(change, message):
 def sequence(activity: str, subject: str, i: int, n: int = 4) -> Labelled:
     phases = np.array(["initialisation", *["activity"] * (n - 2), "finalisation"])
     features = np.full((n, 119), float(i))
-    return Labelled(f"{activity}-{subject}-{i}", activity, subject, features, phases)
+    labels = np.full(n, activity)
+    return Labelled(f"{activity}-{subject}-{i}", activity, subject, features, labels, phases)
 
 
 SEQUENCES = [

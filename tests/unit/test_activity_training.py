@@ -27,17 +27,30 @@ SIGNATURE = {"bow": 0, "wave": 60, "clap": 111}
 HRI = str(Path(sys.executable).parent / "hri")
 
 
-def _sequences(seed: int = 0) -> list[Labelled]:
+#: Idle frames look like a bow in its column and differ only in one of their own.
+IDLE_SIGNATURE = (SIGNATURE["bow"], 5)
+
+
+def _sequences(seed: int = 0, idle: int = 0) -> list[Labelled]:
+    """Per activity and subject ten sequences of 30 frames (5 initialisation, 20 activity,
+    5 finalisation), with ``idle`` idle frames before them."""
     rng = np.random.default_rng(seed)
     out = []
     for activity in ACTIVITIES:
         for subject in ("subject-m", "subject-f"):
             for rep in range(10):
-                features = rng.normal(0.0, 1.0, (30, len(FEATURES)))
-                features[:, SIGNATURE[activity]] += 4.0
-                phases = np.array(["initialisation"] * 5 + ["activity"] * 20 + ["finalisation"] * 5)
+                features = rng.normal(0.0, 1.0, (idle + 30, len(FEATURES)))
+                features[:idle, IDLE_SIGNATURE] += 4.0
+                features[idle:, SIGNATURE[activity]] += 4.0
+                labels = np.array(["idle"] * idle + [activity] * 30)
+                phases = np.array(
+                    ["activity"] * idle
+                    + ["initialisation"] * 5 + ["activity"] * 20 + ["finalisation"] * 5
+                )  # fmt: skip
                 out.append(
-                    Labelled(f"{activity}-{subject}-{rep}", activity, subject, features, phases)
+                    Labelled(
+                        f"{activity}-{subject}-{rep}", activity, subject, features, labels, phases
+                    )
                 )
     return out
 
@@ -83,6 +96,20 @@ def test_the_primitive_set_misses_what_only_later_features_tell():
         assert all(s.frames == 3 * 10 * 20 for s in result.scores)  # test activity frames
         assert sum(result.mean_percent()) == pytest.approx(100.0)
     assert all(chosen["wave"][0] == SIGNATURE["wave"] for chosen in results[2].selected)
+
+
+def test_learning_from_the_idle_frames_keeps_the_networks_quiet_on_them():
+    sequences = _sequences(idle=10)
+    seed_protocol, rest = (
+        evaluate(sequences, [Method("mifs", 2)], ACTIVITIES, runs=1, rest=r)[0]
+        for r in (False, True)
+    )
+    # trained on activity frames alone, the bow network takes an idle frame for a bow
+    assert seed_protocol.false_alarms_percent() > 80
+    assert rest.false_alarms_percent() < 5
+    assert rest.mean_percent()[0] > 85
+    assert rest.selected[0]["bow"] == (SIGNATURE["bow"], IDLE_SIGNATURE[1])
+    assert all(s.frames == 3 * 10 * 20 for s in rest.scores)  # idle frames are not rated
 
 
 def test_evaluation_in_two_processes_equals_one():
@@ -157,7 +184,7 @@ def test_the_committed_model_reads_every_feature_of_table_ii():
     recognizer, about = models.load(models.DEFAULT_MODEL)
     assert recognizer.activities == (
         "balance", "bow", "call", "clap", "flap", "handshake", "kick", "manipulate", "sit",
-        "walk", "wave",
+        "walk", "wave", "point",
     )  # fmt: skip
-    assert about["method"] == "All features" and about["sequences"] == 220
+    assert about["method"] == "All features" and about["sequences"] == 240 and about["rest"]
     assert json.dumps(about)  # a plain description

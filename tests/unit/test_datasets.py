@@ -18,13 +18,16 @@ from services.sensors.scenario import parse_scenario
 RECORDINGS = Path(__file__).resolve().parents[2] / "recordings"
 
 
-def test_activity_set_is_eleven_activities_by_two_subjects_ten_times():
+def test_activity_set_is_eleven_activities_and_pointing_by_two_subjects_ten_times():
     sequences = datasets.activity_set()
-    assert len(sequences) == 11 * 2 * 10
+    assert len(sequences) == 12 * 2 * 10
     per = Counter((s.labels["activity"], s.labels["subject"]) for s in sequences)
     assert set(per.values()) == {10}
-    assert {a for a, _ in per} == set(TABLE_I)
+    assert {a for a, _ in per} == {*TABLE_I, "point"}
     assert len({s.scenario["seed"] for s in sequences}) == len(sequences)
+    for sequence in sequences:  # each performance between two spells of idling
+        steps = [step["activity"] for step in sequence.scenario["people"][0]["script"]]
+        assert steps == ["idle", sequence.labels["activity"], "idle"]
 
 
 def test_fusion_set_is_ten_movements_by_five_people_twice():
@@ -55,13 +58,11 @@ def test_a_sequence_renders_the_same_bytes_twice_with_its_labels(tmp_path):
     messages = list(Recording(first))
     assert Counter(m.key for m in messages) == {f"sensors/{k}": v for k, v in counts.items()}
     labels = [decode(m.data) for m in messages if m.key == "sensors/truth/activity"]
-    assert {label.activity for label in labels if isinstance(label, ActivityLabel)} == {"clap"}
-    phases = [label.phase for label in labels if isinstance(label, ActivityLabel)]
-    assert [p for i, p in enumerate(phases) if i == 0 or phases[i - 1] != p] == [
-        "initialisation",
-        "activity",
-        "finalisation",
-    ]
+    runs = [(label.activity, label.phase) for label in labels if isinstance(label, ActivityLabel)]
+    segments = [r for i, r in enumerate(runs) if i == 0 or runs[i - 1] != r]
+    idle = [("idle", phase) for phase in ("initialisation", "activity", "finalisation")]
+    clap = [("clap", phase) for phase in ("initialisation", "activity", "finalisation")]
+    assert segments == idle + clap + idle
 
 
 def test_generate_writes_an_index_and_keeps_what_is_done(tmp_path, monkeypatch):
