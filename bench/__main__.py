@@ -1,11 +1,13 @@
 """``python -m bench``: every benchmark, as markdown; ``make bench`` writes it to RESULTS.md.
 
-The tables come from the runs; the notes that read them come from ``bench/NOTES.md``.
+``python -m bench activity fusion`` runs only those.  The tables come from the runs; the
+notes that read them come from ``bench/NOTES.md``.
 """
 
 from __future__ import annotations
 
 import datetime
+import sys
 from pathlib import Path
 
 from bench import (
@@ -22,18 +24,23 @@ from bench import (
 )
 from bench.report import machine
 
+MODULES = {m.__name__.rsplit(".", 1)[1]: m for m in (codec, bus, playback, supervisor, world,
+           scene_model, dialog, pointing, fusion, activity)}  # fmt: skip
 
-def main() -> None:
+
+def main(names: list[str]) -> None:
+    unknown = [n for n in names if n not in MODULES]
+    if unknown:
+        sys.exit(f"unknown benchmark(s) {', '.join(unknown)}: choose from {', '.join(MODULES)}")
     print("# Benchmark results\n")
     print(f"Measured {datetime.date.today().isoformat()} on {machine()}.")
     print("Reproduce with `make bench`.\n")
-    modules = (codec, bus, playback, supervisor, world, scene_model, dialog, pointing, fusion,
-               activity)  # fmt: skip
-    for module in modules:
-        print(module.run())
-    # What the figures mean is written by whoever read them last: bench/NOTES.md.
-    print((Path(__file__).parent / "NOTES.md").read_text())
+    for name in names or MODULES:
+        print(MODULES[name].run(), flush=True)
+    if not names:
+        # What the figures mean is written by whoever read them last: bench/NOTES.md.
+        print((Path(__file__).parent / "NOTES.md").read_text())
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

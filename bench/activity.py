@@ -45,6 +45,7 @@ JOBS = os.cpu_count() or 1
 #: to validate and 6 to test.
 SIZES = (2, 4, 6, 8, 10)
 BETAS = (0.0, 0.05, 0.1, 0.3, 0.6, 1.0)
+BINS = (5, 10, 20)
 
 
 def _row(label: str, ours: tuple[float, ...], seed: tuple[float, ...] | None) -> list[str]:
@@ -161,16 +162,21 @@ def _learning(sequences: list[Labelled]) -> str:
     )
 
 
-def _beta(sequences: list[Labelled]) -> str:
-    methods = [Method("mifs", 10, beta) for beta in BETAS]
-    results = evaluate(sequences, methods, TABLE_I, runs=5, jobs=JOBS)
-    rows, means, spreads = [], [], []
-    for beta, result in zip(BETAS, results, strict=True):
+def _mifs_sweep(
+    sequences: list[Labelled], methods: list[Method]
+) -> list[tuple[float, float, float]]:
+    """Per method: correct % (mean and sd of five runs) and the features selected (mean)."""
+    out = []
+    for result in evaluate(sequences, methods, TABLE_I, runs=5, jobs=JOBS):
         correct = [s.correct * 100 for s in result.scores]
         sizes = [np.mean([len(c) for c in chosen.values()]) for chosen in result.selected]
-        means.append(float(np.mean(correct)))
-        spreads.append(float(np.std(correct)))
-        rows.append([f"{beta:g}", f"{means[-1]:.1f} ± {spreads[-1]:.1f}", f"{np.mean(sizes):.1f}"])
+        out.append((float(np.mean(correct)), float(np.std(correct)), float(np.mean(sizes))))
+    return out
+
+
+def _beta(sequences: list[Labelled]) -> str:
+    swept = _mifs_sweep(sequences, [Method("mifs", 10, beta) for beta in BETAS])
+    means, spreads, _ = zip(*swept, strict=True)
     figure, axes = plt.subplots(figsize=(6, 4))
     axes.errorbar(BETAS, means, yerr=spreads, marker="o", capsize=3)
     axes.set_xlabel("β")
@@ -180,11 +186,27 @@ def _beta(sequences: list[Labelled]) -> str:
     figure.tight_layout()
     figure.savefig(HERE / "activity-beta.png", dpi=100, metadata={"Software": None})
     plt.close(figure)
-    return table(
-        "MIFS β sweep: at most 10 features, selection stops when none adds information "
-        "(plot: bench/activity-beta.png)",
-        ["β", "Correct, % (mean ± sd of 5 runs)", "Features selected (mean)"],
-        rows,
+    by_bins = _mifs_sweep(sequences, [Method("mifs", 10, 0.1, bins) for bins in BINS])
+    columns = ["Correct, % (mean ± sd of 5 runs)", "Features selected (mean)"]
+
+    def rows(values: tuple[float, ...], swept: list[tuple[float, float, float]]) -> list[list[str]]:
+        return [[f"{v:g}", f"{m:.1f} ± {sd:.1f}", f"{n:.1f}"]
+                for v, (m, sd, n) in zip(values, swept, strict=True)]  # fmt: skip
+
+    bins = Method("mifs", 10).bins
+    return (
+        table(
+            f"MIFS β sweep: at most 10 features, {bins} histogram bins, selection stops when "
+            "none adds information (plot: bench/activity-beta.png)",
+            ["β", *columns],
+            rows(BETAS, swept),
+        )
+        + "\n"
+        + table(
+            "MIFS histogram bins (the seed does not give its count): at most 10 features, β = 0.1",
+            ["Bins per feature", *columns],
+            rows(BINS, by_bins),
+        )
     )
 
 
@@ -227,8 +249,8 @@ def run() -> str:
     sequences = load_set(DATA)
     out = ["## Activity recognition (issue 6)\n", __doc__.split("\n\n")[1] + "\n"]
     text, results = _table_iii(sequences, "")
-    out += [text, _table_iii_tracked(), _selected(results), _learning(sequences),
-            _beta(sequences), _costs(results)]  # fmt: skip
+    out += [text, _selected(results), _costs(results), _table_iii_tracked(),
+            _learning(sequences), _beta(sequences)]  # fmt: skip
     return "\n".join(out)
 
 

@@ -34,6 +34,7 @@ Conventions (the seed gives names only):
 
 from __future__ import annotations
 
+import functools
 from collections import deque
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -201,6 +202,7 @@ _STILL = 0.015
 # Periods are looked for between this and the history's length, seconds.
 _SHORTEST_PERIOD = 0.2
 _FFT_LENGTH = 512
+_MIRROR = np.array([-1.0, 1.0, 1.0])  # x: across the body
 
 
 def _heading(rotation: Matrix) -> float:
@@ -303,9 +305,18 @@ def planarity(points: Array) -> Array:
     return np.where(total > 1e-12, np.clip(1.0 - 3.0 * eigenvalues[..., 0] / safe, 0.0, 1.0), 0.0)
 
 
-def paired_covariance(a: Array, b: Array) -> float:
-    """Sum over coordinates of the covariance of ``a`` and ``b`` (n, d)."""
-    return float(np.einsum("ni,ni->", a - a.mean(axis=0), b - b.mean(axis=0)) / len(a))
+def paired_covariance(a: Array, b: Array) -> Array:
+    """Sum over coordinates of the covariance of ``a`` and ``b`` (..., n, d), per pair."""
+    a = a - a.mean(axis=-2, keepdims=True)
+    b = b - b.mean(axis=-2, keepdims=True)
+    return np.einsum("...ni,...ni->...", a, b) / a.shape[-2]
+
+
+@functools.lru_cache(maxsize=64)
+def _hann(n: int) -> Array:
+    window = np.hanning(n)
+    window.flags.writeable = False  # shared by every call
+    return window
 
 
 def periods(times: Array, signals: Array, longest: float) -> Array:
@@ -327,10 +338,10 @@ def periods(times: Array, signals: Array, longest: float) -> Array:
     t = grid - grid.mean()
     centred = signals - signals.mean(axis=1, keepdims=True)
     even = centred - np.outer(centred @ t / (t @ t), t)  # the linear trend removed
-    moving = even.std(axis=1) > _STILL
+    moving = np.einsum("ij,ij->i", even, even) > n * _STILL**2  # std > _STILL (mean 0)
     if not np.any(moving):
         return out
-    spectrum = np.abs(np.fft.rfft(even[moving] * np.hanning(n), _FFT_LENGTH, axis=1))
+    spectrum = np.abs(np.fft.rfft(even[moving] * _hann(n), _FFT_LENGTH, axis=1))
     frequencies = np.fft.rfftfreq(_FFT_LENGTH, step)
     allowed = (frequencies >= 1.0 / longest) & (frequencies <= 1.0 / _SHORTEST_PERIOD)
     allowed[[0, -1]] = False  # a peak needs both neighbours
@@ -411,22 +422,23 @@ class FeatureExtractor:
         out[78:90] = rates[_POSITIONS][3:]
         trajectories = np.concatenate([rows[None, :, _BODY], positions[:, 1:].transpose(1, 0, 2)])
         out[90:95] = planarity(trajectories)
-        centred = positions - positions.mean(axis=0)
+        mean = positions.mean(axis=0)
+        centred = positions - mean
         out[95:97] = np.einsum("nki,nki->k", centred[:, 1:3], centred[:, 1:3]) / n
-        mirror = np.array([-1.0, 1.0, 1.0])
-        out[97] = paired_covariance(positions[:, 2] * mirror, positions[:, 1])
-        out[98] = paired_covariance(positions[:, 4] * mirror, positions[:, 3])
-        # Joint angles are mirrored already (common.body): equal angles, mirror postures.
-        out[99] = paired_covariance(angles[:, 4], angles[:, 5])
-        out[100] = paired_covariance(angles[:, 8], angles[:, 9])
+        # Left hand and foot mirrored; joint angles are mirrored already (common.body):
+        # equal angles, mirror postures.
+        lefts = np.stack([positions[:, 2] * _MIRROR, positions[:, 4] * _MIRROR,
+                          angles[:, 4], angles[:, 8]])  # fmt: skip
+        rights = np.stack([positions[:, 1], positions[:, 3], angles[:, 5], angles[:, 9]])
+        out[97:101] = paired_covariance(lefts, rights)
         hands = np.linalg.norm(positions[:, 1] - positions[:, 2], axis=1)
         feet = np.linalg.norm(positions[:, 3] - positions[:, 4], axis=1)
         flexions = angles[:, [9, 8, 5, 4, 7, 6], 0].T  # knees, hips, elbows: right first
         signals = np.vstack([hands, feet, flexions, rows[:, _SHOULDERS].T])
         out[101:111] = periods(times, signals, self.windows.history)
         out[111] = hands[-1]
-        out[112:115] = positions[:, 1].mean(axis=0)
-        out[115:118] = positions[:, 2].mean(axis=0)
+        out[112:115] = mean[1]
+        out[115:118] = mean[2]
         out[118] = 1.0 if holds_object else 0.0
         return out
 

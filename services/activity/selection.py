@@ -14,7 +14,12 @@ fed the few that tell the most about it (seed §VI–VII, lines 6232–6520).
   ``k`` or when no feature improves it.
 
 Mutual information and entropy are estimated from histograms (seed eq. 5): every feature
-is cut into ``bins`` bins of equal counts, the class is its own value.
+is cut into ``bins`` bins of equal counts, the class is its own value.  The seed does not
+give its bin count; :data:`BINS` is ours.  Finer bins make the redundancy ``I(f; s)`` of
+two related features large (up to log₂ bins: 3.3 bits at 10) beside a feature's
+relevance to one activity (at most H(C), under 0.5 bits for one activity among 11), so
+that with β = 0.1 MIFS stops after 7 features on average at 10 bins and 5 at 20 instead
+of the 10 asked for (``bench/activity.py`` measures it).
 
 Both selectors follow scikit-learn (:class:`~sklearn.feature_selection.SelectorMixin`):
 ``fit(X, y)`` returns the selector, ``transform`` keeps the selected columns, and the
@@ -34,8 +39,11 @@ from sklearn.feature_selection import SelectorMixin
 Array = NDArray[np.float64]
 Codes = NDArray[np.int64]
 
+#: Histogram bins per feature of the mutual-information estimates.
+BINS = 5
 
-def discretise(X: ArrayLike, bins: int = 10) -> Codes:
+
+def discretise(X: ArrayLike, bins: int = BINS) -> Codes:
     """Each column of ``X`` (n, d) cut into at most ``bins`` bins of equal counts, as
     codes 0…bins−1; a column of at most ``bins`` distinct values (a binary feature, a
     constant) keeps one code per value."""
@@ -116,7 +124,7 @@ class MIFS(SelectorMixin, BaseEstimator):
         k: int = 5,
         beta: float = 0.1,
         variant: Literal["battiti", "kwak-choi"] = "battiti",
-        bins: int = 10,
+        bins: int = BINS,
     ) -> None:
         self.k = k
         self.beta = beta

@@ -23,7 +23,7 @@ from services.activity.core import ActivityRecognizer, Scores, score
 from services.activity.dataset import Labelled, Split, frames, splits
 from services.activity.features import INTRINSIC, PRIMITIVE
 from services.activity.network import FeedForwardNetwork
-from services.activity.selection import HCFS, MIFS
+from services.activity.selection import BINS, HCFS, MIFS
 
 Array = NDArray[np.float64]
 Selection = Literal["primitive", "all", "mifs", "kwak-choi", "hcfs"]
@@ -42,11 +42,14 @@ class Method:
         Features a selector picks at most.
     beta : float
         MIFS's β (seed: 0.1).
+    bins : int
+        MIFS's histogram bins per feature.
     """
 
     selection: Selection
     k: int | None = None
     beta: float = 0.1
+    bins: int = BINS
 
     def __post_init__(self) -> None:
         if self.selection not in ("primitive", "all", "mifs", "kwak-choi", "hcfs"):
@@ -119,7 +122,7 @@ def select_features(
     variant: Literal["battiti", "kwak-choi"] = (
         "kwak-choi" if method.selection == "kwak-choi" else "battiti"
     )
-    mifs = MIFS(k=k, beta=method.beta, variant=variant)
+    mifs = MIFS(k=k, beta=method.beta, variant=variant, bins=method.bins)
     return tuple(int(i) for i in mifs.fit(intrinsic, y).selected_)
 
 
