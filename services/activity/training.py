@@ -18,6 +18,7 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from services.activity.core import ActivityRecognizer, Scores, score
 from services.activity.dataset import Labelled, Split, frames, splits
@@ -140,7 +141,21 @@ def train(
     The seed trains on the activity frames alone; with ``rest`` the idle frames are every
     network's negatives too, as a recogniser that runs all day needs.
     """
-    activities = tuple(activities)
+    with threadpool_limits(1):  # see _train
+        return _train(method, split, tuple(activities), progress, random_state, rest)
+
+
+def _train(
+    method: Method,
+    split: Split,
+    activities: tuple[str, ...],
+    progress: Progress | None,
+    random_state: int,
+    rest: bool,
+) -> tuple[ActivityRecognizer, dict[str, tuple[int, ...]]]:
+    """:func:`train` on one BLAS thread: the networks' matrices are small, so more threads
+    only contend (on 2 cores a fit took 3× as long and 4.6× the CPU), and one thread gives
+    the same bits on every machine."""
     X, y = frames(split.train, activities, rest)
     Xv, yv = frames(split.validation, activities, rest)
     recognizer = ActivityRecognizer()
