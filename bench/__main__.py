@@ -19,13 +19,14 @@ from bench import (
     playback,
     pointing,
     scene_model,
+    speakers,
     supervisor,
     world,
 )
 from bench.report import machine
 
 MODULES = {m.__name__.rsplit(".", 1)[1]: m for m in (codec, bus, playback, supervisor, world,
-           scene_model, dialog, pointing, fusion, activity)}  # fmt: skip
+           scene_model, dialog, pointing, speakers, fusion, activity)}  # fmt: skip
 
 
 def main(names: list[str]) -> None:

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
+import numpy as np
+from numpy.typing import NDArray
 from pydantic import model_validator
 
 from common.arrays import Array
@@ -196,3 +198,20 @@ class CameraInfo(Spatial):
     pan: float | None = attr(default=None)
     tilt: float | None = attr(default=None)
     pose: Pose | None = element(default=None)
+
+    def ray(self, u: float, v: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The ray through pixel (u, v) in the world frame: origin and unit direction.
+
+        Raises
+        ------
+        ValueError
+            The pixel is not finite, the focal lengths are not positive, or there is no
+            pose.
+        """
+        if not (np.isfinite(u) and np.isfinite(v)) or self.fx <= 0 or self.fy <= 0:
+            raise ValueError(f"pixel ({u}, {v}) with fx={self.fx}, fy={self.fy}: no ray")
+        if self.pose is None:
+            raise ValueError("the CameraInfo has no pose")
+        pose = self.pose.to_matrix()
+        direction = pose[:3, :3] @ np.array([(u - self.cx) / self.fx, (v - self.cy) / self.fy, 1.0])
+        return pose[:3, 3].copy(), direction / np.linalg.norm(direction)

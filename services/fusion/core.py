@@ -418,14 +418,10 @@ def observation_of(
 
 
 def _feature(kind: FeatureKind, camera: CameraInfo, u: float, v: float) -> Feature:
-    if not (np.isfinite(u) and np.isfinite(v)) or camera.fx <= 0 or camera.fy <= 0:
-        raise ValueError(f"{kind} at pixel ({u}, {v}) with fx={camera.fx}, fy={camera.fy}: no ray")
-    if camera.pose is None:
-        raise ValueError(f"{kind}: the camera's CameraInfo has no pose")
-    pose = camera.pose.to_matrix()
-    optical = np.array([(u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0])
-    direction = pose[:3, :3] @ optical
-    return Feature(kind, pose[:3, 3].copy(), direction / np.linalg.norm(direction))
+    try:
+        return Feature(kind, *camera.ray(u, v))
+    except ValueError as error:
+        raise ValueError(f"{kind}: {error}") from None
 
 
 def body_message(estimate: Estimate, frame: str = "world") -> BodyModel:

@@ -6,29 +6,39 @@ Each colour image (``sensors/camera``, with ``sensors/camera/info``) goes throug
 ``perception/hands`` (Hand) and ``perception/gesture`` (Gesture), stamped with the
 image's stamp.  The known objects of the context area come from the scene model: asked
 once at the start, then kept current by its events.
+
+Each chunk of stereo audio (``sensors/audio``) goes through the speaker localisation
+(:mod:`~services.perception.speakers`); its sources go out on ``perception/speakers``
+(Speakers), each a voice when one of the faces of the last half second lies in its
+direction.
 """
 
 from __future__ import annotations
 
 import logging
+from collections import deque
 
 import numpy as np
 
 from common.bus import Bus
 from common.errors import BusError
 from common.imaging import view_of
-from common.messages.perception import Face, Hand
+from common.messages.perception import Face, Hand, Speaker, Speakers
 from common.messages.scene import Match, SceneEvent, SceneObjectBody, SceneObjects, SceneQuery
-from common.messages.sensors import CameraInfo, Image, PointCloud
+from common.messages.sensors import AudioChunk, CameraInfo, Image, PointCloud
 from services.perception.core import Perception
+from services.perception.speakers import Geometry, SpeakerLocalizer, validate
 
 log = logging.getLogger(__name__)
+
+#: Seconds a face counts for the voice validation.
+FACE_MEMORY = 0.5
 
 
 class PerceptionNode:
     """Perception on a bus."""
 
-    def __init__(self, bus: Bus, seed: int = 0) -> None:
+    def __init__(self, bus: Bus, seed: int = 0, microphones: Geometry | None = None) -> None:
         self.bus = bus
         self.perception = Perception(seed=seed)
         self.camera: CameraInfo | None = None
@@ -44,6 +54,11 @@ class PerceptionNode:
         bus.subscribe(bus.key("sensors", "tof"), PointCloud, self.on_cloud, stream=True)
         bus.subscribe(bus.key("sensors", "tof", "info"), CameraInfo, self.on_tof, stream=True)
         bus.subscribe(bus.key("scene_model", "event", "*"), SceneEvent, self.on_scene, stream=False)
+        self.localizer = SpeakerLocalizer(microphones or Geometry())
+        self.speakers = bus.publisher(bus.own("speakers"), stream=True)
+        #: (stamp, azimuth) of the faces seen lately, for the voice validation.
+        self.faces: deque[tuple[float, float]] = deque(maxlen=64)
+        bus.subscribe(bus.key("sensors", "audio"), AudioChunk, self.on_audio, stream=False)
         self._ask_scene()
 
     def _ask_scene(self) -> None:
@@ -93,6 +108,35 @@ class PerceptionNode:
         view = view_of(image, camera, cloud, tof) if camera and tof and cloud else None
         pixels = view.image if view is not None else image.pixels.to_numpy()
         seen = self.perception.update(image.stamp, pixels, view, list(self.objects.items()))
+        if camera is not None and camera.pose is not None:
+            for face in seen.faces:
+                _, direction = camera.ray(face.box.u + face.box.width / 2,
+                                          face.box.v + face.box.height / 2)  # fmt: skip
+                self.faces.append((image.stamp, float(np.arctan2(direction[1], direction[0]))))
         self.out["faces"].put(Face(stamp=image.stamp, frame="camera", faces=seen.faces))
         self.out["hands"].put(Hand(stamp=image.stamp, frame="camera", hands=seen.hands))
         self.out["gesture"].put(seen.gesture)
+
+    def on_audio(self, chunk: AudioChunk) -> None:
+        samples = chunk.samples.to_numpy()
+        if chunk.channels != 2:
+            self.bus.report(
+                self.bus.key("sensors", "audio"),
+                "unexpected",
+                f"speaker localisation needs 2 channels, found {chunk.channels}",
+            )
+            return
+        scale = 32768.0 if samples.dtype == np.int16 else 1.0
+        try:
+            sources = self.localizer.locate(samples / scale, chunk.sample_rate)
+        except ValueError as exc:
+            self.bus.report(self.bus.key("sensors", "audio"), "invalid", str(exc))
+            return
+        while self.faces and self.faces[0][0] < chunk.stamp - FACE_MEMORY:
+            self.faces.popleft()
+        checked = validate(sources, [azimuth for _, azimuth in self.faces])
+        speakers = [
+            Speaker(azimuth=round(s.azimuth, 4), confidence=round(s.strength, 4), voice=voice)
+            for s, voice in checked
+        ]
+        self.speakers.put(Speakers(stamp=chunk.stamp, frame="world", speakers=speakers))

@@ -43,6 +43,25 @@ def by_topic(outputs):
     return dict(outputs)
 
 
+def test_the_ray_through_the_face_passes_through_the_head(world):
+    t = middle_of(world, "wave")
+    out = by_topic(world.camera(t))
+    info: CameraInfo = out["camera/info"]
+    box = out["truth/faces"].faces[0].box
+    origin, direction = info.ray(box.u + box.width / 2, box.v + box.height / 2)
+    actor, frame, _ = world.people_at(t)[0]
+    head = feature_points(actor.subject.shape, forward_kinematics(actor.subject.shape,
+                          frame.posture))["head_centre"]  # fmt: skip
+    assert np.linalg.norm(direction) == pytest.approx(1.0)
+    off = head - origin
+    assert np.linalg.norm(off - (off @ direction) * direction) < 0.06  # within the head
+    bad = info.model_copy(update={"pose": None})
+    with pytest.raises(ValueError, match="the CameraInfo has no pose"):
+        bad.ray(10.0, 10.0)
+    with pytest.raises(ValueError, match=r"pixel \(nan, 10.0\)"):
+        info.ray(float("nan"), 10.0)
+
+
 def test_tof_points_lie_on_the_surfaces_of_the_world(world):
     out = by_topic(world.tof(middle_of(world, "wave")))
     cloud, info = out["tof"], out["tof/info"]
