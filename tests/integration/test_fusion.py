@@ -22,10 +22,11 @@ from tests.integration.test_sensors import Collector
 pytestmark = WORLD
 
 # Bert of bow-and-wave, standing long enough for fusion to find him however long the
-# start takes, then waving.
+# start takes on a loaded machine (found while waving, his raised arm hides the head the
+# age class is read from), then waving.
 SCENARIO = f"""base = "{ROOT / "deploy" / "scenarios" / "bow-and-wave.toml"}"
 name = "stand-and-wave"
-duration = 20.0
+duration = 40.0
 [[people]]
 id = 1
 name = "bert"
@@ -34,7 +35,7 @@ start = [2.5, -0.2]
 [[people.script]]
 activity = "idle"
 face = "robot"
-duration = 12.0
+duration = 30.0
 [[people.script]]
 activity = "wave"
 face = "robot"
