@@ -211,12 +211,15 @@ class Speaker(XmlModel):
         True when a face was found in that direction: a person speaks.
     person : int, optional
         Track id of the person speaking, when known.
+    validation : {"pending", "checking", "trusted", "untrusted"}, optional
+        Where the voice validation (seed Fig. 5) stands with the source.
     """
 
     azimuth: float = attr()
     confidence: float = attr()
     voice: bool = attr()
     person: int | None = attr(default=None)
+    validation: Literal["pending", "checking", "trusted", "untrusted"] | None = attr(default=None)
 
 
 @register
@@ -228,3 +231,57 @@ class Speakers(Spatial):
     PREFIX: ClassVar[str] = "perception"
 
     speakers: list[Speaker] = element(default_factory=list, tag="speaker")
+
+
+# -- Persons -------------------------------------------------------------------
+
+
+class PersonEntry(XmlModel):
+    """A person the memory knows of (seed Fig. 6).
+
+    Attributes
+    ----------
+    state : {"grounded", "memorized", "reentered"}
+        Seen now; out of view and kept; or back in view and awaiting a face (3 s).
+    azimuth : float
+        Direction last seen in, radians, positive to the left.
+    trusted : bool
+        Their voice was validated by their face.
+    moving : bool
+        Walking rather than standing when last seen.
+    last_seen : float
+        Stamp of the last face assigned, seconds.
+    position : Vec3, optional
+        Where the face was last seen, metres, when its depth was known.
+    """
+
+    id: int = attr()
+    state: Literal["grounded", "memorized", "reentered"] = attr()
+    azimuth: float = attr()
+    trusted: bool = attr()
+    moving: bool = attr()
+    last_seen: float = attr()
+    position: Vec3 | None = element(default=None)
+
+
+class ForgottenEntry(XmlModel):
+    """A person the memory forgot in this frame."""
+
+    id: int = attr()
+
+
+@register
+class Persons(Spatial):
+    """The person memory after one camera frame (0 to 32 persons)."""
+
+    TAG: ClassVar[str] = "Persons"
+    NAMESPACE: ClassVar[str] = NS
+    PREFIX: ClassVar[str] = "perception"
+
+    persons: list[PersonEntry] = element(default_factory=list, tag="person")
+    forgotten: list[ForgottenEntry] = element(default_factory=list, tag="forgotten")
+
+    @model_validator(mode="after")
+    def _check_ids(self) -> Persons:
+        check_unique((p.id for p in self.persons), "person id")
+        return self

@@ -8,8 +8,8 @@ direction with the seed's geometry: the microphones' spacing, and a mouth at the
 adult's height (1.60 m) at the distance people keep (1.10 m) (seed lines 4378–4384).  Two
 microphones cannot tell front from back; the sources are taken in front of the robot.
 
-A source is a *voice* when a face is seen in its direction (seed lines 4386–4388 and
-Fig. 5): :func:`validate` marks it so.
+Whether a source is a *voice* — a face is found in its direction — is for the voice
+validation of :mod:`~services.perception.attention` (seed Fig. 5).
 """
 
 from __future__ import annotations
@@ -187,18 +187,3 @@ def _band_level(x: Array, rate: float) -> float:
     inside = (frequencies >= SPEECH_BAND[0]) & (frequencies <= SPEECH_BAND[1])
     energy = 2 * np.sum(np.abs(spectrum[inside]) ** 2) / len(x) ** 2
     return float(np.sqrt(energy / x.shape[1]))
-
-
-def validate(
-    sources: list[Source], faces: list[float], tolerance: float = np.radians(10.0)
-) -> list[tuple[Source, bool]]:
-    """Each source with whether a face is seen in its direction (azimuths, radians): the
-    face says a person is there to speak (seed Fig. 5)."""
-    return [
-        (source, any(abs(_wrap(source.azimuth - face)) <= tolerance for face in faces))
-        for source in sources
-    ]
-
-
-def _wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)

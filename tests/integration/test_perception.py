@@ -7,10 +7,10 @@ import pytest
 
 from common.arrays import Array
 from common.messages.error import Error
-from common.messages.perception import Speakers
+from common.messages.perception import Persons, Speakers
 from common.messages.sensors import AudioChunk
 from services.sensors import audio
-from tests.conftest import System, service_table, spinning, wait_for
+from tests.conftest import ROOT, WORLD, System, service_table, spinning, wait_for
 from tests.integration.test_sensors import Collector
 
 RATE = 16000
@@ -66,3 +66,108 @@ def test_speakers_come_from_the_audio_and_bad_chunks_give_an_error(perception):
         assert np.degrees(speaker.azimuth) == pytest.approx(azimuth, abs=4.0)
         assert speaker.confidence > 0.3
         assert not speaker.voice  # no camera, no face: not validated as a voice
+
+
+# Anna stands in the camera's view and says hello after 8 s (perception is up by then);
+# Bert, 55° to the left and out of the view (±25°), calls the robot after 12 s.
+SCENARIO = f"""base = "{ROOT / "deploy" / "scenarios" / "default.toml"}"
+name = "anna-in-view-bert-beside"
+duration = 60.0
+[[people]]
+id = 1
+name = "anna"
+stature = 1.68
+voice = 210.0
+start = [2.0, -0.3]
+[[people.script]]
+activity = "idle"
+face = "robot"
+duration = 8.0
+[[people.script]]
+activity = "idle"
+face = "robot"
+say = "Hello robot, here I am"
+duration = 3.0
+[[people.script]]
+activity = "idle"
+face = "robot"
+[[people]]
+id = 2
+name = "bert"
+stature = 1.78
+voice = 120.0
+start = [1.2, 1.7]
+[[people.script]]
+activity = "idle"
+face = "robot"
+duration = 12.0
+[[people.script]]
+activity = "idle"
+face = "robot"
+say = "Robot, look at me"
+duration = 3.0
+[[people.script]]
+activity = "idle"
+face = "robot"
+"""
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("attention")
+    scenario = folder / "attention.toml"
+    scenario.write_text(SCENARIO)
+    system = System(
+        folder,
+        service_table("sensors", "services.sensors", "--scenario", str(scenario))
+        + service_table("perception", "services.perception"),
+    )
+    probe = system.client("probe")
+    wait_for(lambda: {"sensors", "perception"} <= probe.alive(), timeout=60)
+    yield system
+    probe.close()
+    system.stop()
+
+
+@WORLD
+def test_a_voice_is_trusted_when_its_face_is_in_view_and_waits_when_it_is_not(world):
+    with world.client() as bus:
+        speakers, persons, truth = Collector(), Collector(), Collector()
+        for key, into in (
+            (bus.key("perception", "speakers"), speakers),
+            (bus.key("perception", "persons"), persons),
+            (bus.key("sensors", "truth", "speakers"), truth),
+        ):
+            bus.subscribe(key, Persons if into is persons else Speakers, into, stream=False,
+                          capacity=4096)  # fmt: skip
+
+        def bert_has_spoken() -> bool:  # and a second has passed since
+            spoke = [d.stamp for d in truth.snapshot() if any(s.person == 2 for s in d.speakers)]
+            return bool(spoke) and truth.snapshot()[-1].stamp > max(spoke) + 1.0
+
+        with spinning(bus):
+            wait_for(bert_has_spoken, timeout=90)
+        assert bus.errors_sent == 0
+    speaking = {d.stamp: {s.person for s in d.speakers} for d in truth.snapshot()}
+    heard = {1: [], 2: []}
+    for document in speakers.snapshot():
+        who = speaking.get(document.stamp, set())
+        if len(who) == 1 and len(document.speakers) == 1:  # one speaker, one source
+            heard[next(iter(who))].append(document.speakers[0])
+    anna, bert = heard[1], heard[2]
+    assert len(anna) >= 5 and len(bert) >= 5, (len(anna), len(bert))
+    # Anna's face is in view: her voice is trusted, and is hers
+    assert np.median([np.degrees(s.azimuth) for s in anna]) == pytest.approx(-8.5, abs=4.0)
+    trusted = [s for s in anna if s.validation == "trusted"]
+    assert len(trusted) >= 0.8 * len(anna)
+    assert all(s.voice and s.person is not None for s in trusted)
+    # Bert is out of view: the decision waits (nobody turns the head here)
+    assert np.median([np.degrees(s.azimuth) for s in bert]) == pytest.approx(55.0, abs=10.0)
+    assert {s.validation for s in bert} == {"pending"} and not any(s.voice for s in bert)
+    last = persons.snapshot()[-1]
+    (person,) = last.persons  # Anna, grounded and trusted; Bert was never seen
+    assert person.state == "grounded" and person.trusted and not person.moving
+    assert person.id == trusted[0].person
+    assert np.degrees(person.azimuth) == pytest.approx(-8.5, abs=4.0)
+    assert person.position is not None
+    assert np.hypot(person.position.x - 2.0, person.position.y + 0.3) < 0.4

@@ -8,10 +8,8 @@ import pytest
 from services.perception.speakers import (
     SPEED_OF_SOUND,
     Geometry,
-    Source,
     SpeakerLocalizer,
     gcc_phat,
-    validate,
 )
 from services.sensors import audio
 
@@ -117,10 +115,3 @@ def test_bad_audio_is_refused_with_the_reason():
     bad[3, 1] = np.nan
     with pytest.raises(ValueError, match="not all finite"):
         localizer.locate(bad, RATE)
-
-
-def test_a_source_is_a_voice_when_a_face_lies_in_its_direction():
-    left, right = Source(0.5, 4e-4, 0.6), Source(-0.4, -3e-4, 0.5)
-    checked = validate([left, right], faces=[0.45, 3.0])
-    assert checked == [(left, True), (right, False)]
-    assert validate([Source(3.1, 0.0, 0.5)], faces=[-3.1]) == [(Source(3.1, 0.0, 0.5), True)]

@@ -1,0 +1,188 @@
+"""Voice validation (seed Fig. 5) and the short-time person memory (Fig. 6) on scripted percepts.
+
+The camera sees ±25° around where it looks; frames come at 15 Hz.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from services.perception.attention import (
+    MEMORY_TRANSITIONS,
+    VOICE_TRANSITIONS,
+    Anchor,
+    Look,
+    Percept,
+    PersonMemory,
+    Settings,
+    Sight,
+    Validation,
+    View,
+    VoiceValidator,
+    angle_between,
+)
+
+DT = 1 / 15
+HALF = np.radians(25.0)
+
+
+def view(towards_deg: float) -> View:
+    return View(np.radians(towards_deg), HALF)
+
+
+def face(azimuth_deg: float, position: tuple[float, float, float] | None = None) -> Percept:
+    return Percept(np.radians(azimuth_deg), None if position is None else np.array(position))
+
+
+def test_both_tables_say_what_happens_in_every_state_on_every_event():
+    assert set(VOICE_TRANSITIONS) == {(s, look) for s in Validation for look in Look}
+    living = [a for a in Anchor if a is not Anchor.FORGOTTEN]
+    assert set(MEMORY_TRANSITIONS) == {(a, sight) for a in living for sight in Sight}
+
+
+def test_angles_wrap_around_behind_the_robot():
+    assert angle_between(np.radians(179), np.radians(-179)) == pytest.approx(np.radians(2))
+    assert view(170).holds(np.radians(-170))
+    assert not view(0).holds(np.radians(24.0), margin=np.radians(2.0))
+
+
+# -- voice validation --
+
+
+def test_a_sound_with_a_face_in_its_direction_is_trusted_at_once():
+    validator = VoiceValidator()
+    (source,) = validator.hear(0.0, [np.radians(10.0)])
+    assert source.state is Validation.PENDING
+    validator.see(view(0), [np.radians(12.0)])
+    assert source.state is Validation.TRUSTED
+    assert validator.trusted() == [source]
+
+
+def test_a_sound_out_of_view_waits_until_it_comes_into_sight():
+    validator = VoiceValidator()
+    (source,) = validator.hear(0.0, [np.radians(70.0)])
+    for _ in range(100):  # far more frames than the trials: out of view, nothing is decided
+        validator.see(view(0), [])
+    assert source.state is Validation.PENDING
+    validator.see(view(60), [np.radians(69.0)])  # the head turned to it: a face
+    assert source.state is Validation.TRUSTED
+
+
+def test_a_sound_without_a_face_within_the_trials_is_not_trusted_while_it_persists():
+    settings = Settings(trials=30)
+    validator = VoiceValidator(settings)
+    (radio,) = validator.hear(0.0, [np.radians(-15.0)])
+    for k in range(29):
+        validator.see(view(0), [])
+        assert radio.state is Validation.CHECKING, k
+    validator.see(view(0), [])
+    assert radio.state is Validation.UNTRUSTED
+    validator.see(view(0), [np.radians(-15.0)])  # someone walks in front of the radio
+    assert radio.state is Validation.UNTRUSTED
+    (same,) = validator.hear(1.5, [np.radians(-14.0)])  # it still plays
+    assert same is radio
+    (anew,) = validator.hear(1.5 + settings.persist + 0.1, [np.radians(-15.0)])  # after a silence
+    assert anew is not radio and anew.state is Validation.PENDING
+
+
+def test_sources_are_followed_apart_by_direction():
+    validator = VoiceValidator()
+    left, right = validator.hear(0.0, [np.radians(20.0), np.radians(-20.0)])
+    assert left.id != right.id
+    again = validator.hear(0.1, [np.radians(-18.0), np.radians(21.0)])
+    assert [s.id for s in again] == [right.id, left.id]
+    validator.see(view(0), [np.radians(19.0)])
+    assert (left.state, right.state) == (Validation.TRUSTED, Validation.CHECKING)
+
+
+# -- person memory --
+
+
+def frames(memory: PersonMemory, start: float, seconds: float, towards: float, faces=()):
+    """Run the memory for ``seconds`` of frames looking ``towards`` with the same faces."""
+    t = start
+    while t < start + seconds - 1e-9:
+        memory.update(t, view(towards), list(faces))
+        t += DT
+    return t
+
+
+def test_a_face_grounds_a_person_who_keeps_their_id_as_they_move_a_little():
+    memory = PersonMemory()
+    (anna,) = memory.update(0.0, view(0), [face(5.0)])
+    assert (anna.id, anna.state, anna.trusted) == (1, Anchor.GROUNDED, False)
+    for k in range(10):
+        (same,) = memory.update(DT * (k + 1), view(0), [face(5.0 + 0.5 * k)])
+        assert same is anna
+    assert anna.azimuth == pytest.approx(np.radians(9.5))
+    assert not anna.moving  # half a degree a frame at 1.1 m is 0.14 m/s
+
+
+def test_a_trusted_person_standing_is_memorized_out_of_view_and_found_on_return():
+    memory = PersonMemory()
+    t = frames(memory, 0.0, 1.0, 0, [face(5.0, (1.5, 0.13, 1.6))])
+    memory.update(t, view(0), [face(5.0, (1.5, 0.13, 1.6))], voices=[np.radians(6.0)])
+    (anna,) = memory.persons_
+    assert anna.trusted and not anna.moving
+    t = frames(memory, t + DT, 5.0, 90)  # the robot looks at an object for 5 s
+    assert memory.persons_ == [anna] and anna.state is Anchor.MEMORIZED
+    memory.update(t, view(0), [])  # back: her place is in view, no face yet
+    assert anna.state is Anchor.REENTERED
+    t = frames(memory, t + DT, 1.0, 0)  # the camera adjusts for a second
+    memory.update(t, view(0), [face(4.0, (1.5, 0.1, 1.6))])
+    assert memory.persons_ == [anna] and anna.state is Anchor.GROUNDED
+
+
+def test_a_memorized_person_not_detected_within_3_s_of_reentry_is_forgotten():
+    memory = PersonMemory(Settings(reentry=3.0))
+    memory.update(0.0, view(0), [face(0.0)], voices=[0.0])
+    (bert,) = memory.persons_
+    frames(memory, DT, 2.0, -80)
+    assert bert.state is Anchor.MEMORIZED
+    t = frames(memory, 2.0, 2.9, 0)  # back, and nobody there
+    assert bert.state is Anchor.REENTERED
+    frames(memory, t, 0.2, 0)
+    assert memory.persons_ == [] and bert.state is Anchor.FORGOTTEN
+    memory.update(10.0, view(0), [face(0.0)])  # whoever comes next is somebody new
+    assert memory.persons_[0].id == 2
+
+
+def test_out_of_view_an_untrusted_person_is_forgotten():
+    memory = PersonMemory()
+    (carl,) = memory.update(0.0, view(0), [face(-10.0)])
+    memory.update(DT, view(60), [])
+    assert memory.persons_ == [] and memory.forgotten_ == [carl]
+
+
+def test_out_of_view_a_trusted_person_walking_away_is_forgotten():
+    memory = PersonMemory()
+    memory.update(0.0, view(0), [face(20.0, (2.0, 0.7, 1.6))], voices=[np.radians(20.0)])
+    for k in range(1, 6):  # 1.2 m/s to the left, out of the view
+        memory.update(k * DT, view(0), [face(20.0 + k, (2.0 - 0.01 * k, 0.7 + 0.08 * k, 1.6))])
+    (dora,) = memory.persons_
+    assert dora.trusted and dora.moving
+    memory.update(6 * DT, view(0), [])  # at 26° she is out of view
+    assert memory.persons_ == [] and memory.forgotten_ == [dora]
+
+
+def test_a_person_in_view_may_go_undetected_for_3_s():
+    memory = PersonMemory(Settings(reentry=3.0))
+    (emil,) = memory.update(0.0, view(0), [face(0.0)])
+    t = frames(memory, DT, 2.5, 0)  # the face detector misses him for 2.5 s
+    assert emil.state is Anchor.REENTERED
+    memory.update(t, view(0), [face(1.0)])
+    assert memory.persons_ == [emil] and emil.state is Anchor.GROUNDED
+    frames(memory, t + DT, 3.1, 0)
+    assert memory.persons_ == [] and emil.state is Anchor.FORGOTTEN
+
+
+def test_two_faces_are_two_persons_and_each_face_goes_to_the_nearest():
+    memory = PersonMemory()
+    first, second = memory.update(0.0, view(0), [face(-8.0), face(8.0)])
+    assert (first.id, second.id) == (1, 2)
+    memory.update(DT, view(0), [face(7.0), face(-9.0)])
+    assert np.degrees(first.azimuth) == pytest.approx(-9.0)
+    assert np.degrees(second.azimuth) == pytest.approx(7.0)
+    memory.update(2 * DT, view(0), [face(-8.0)], voices=[np.radians(-8.0)])
+    assert first.trusted and not second.trusted
