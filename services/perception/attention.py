@@ -15,8 +15,13 @@ camera sees a slice of the room, the microphones hear all of it.
   second to adjust focus and gain), else it is forgotten: they left while the robot
   looked elsewhere.  A grounded person not detected although in view gets the same 3 s.
 
+Since the robot hears all around but sees ahead, any sound it has not judged yet that
+lies out of view turns its head there for a look (:class:`HeadPolicy`, seed lines
+4430–4437): the voice validation then decides.
+
 Both machines are explicit transition tables (:data:`VOICE_TRANSITIONS`,
-:data:`MEMORY_TRANSITIONS`) over the events of one camera frame.  Azimuths are world
+:data:`MEMORY_TRANSITIONS`) over the events of one camera frame; :class:`PersonAttention`
+runs the three together.  Azimuths are world
 directions in radians, positive to the left; stamps are seconds.
 """
 
@@ -30,6 +35,9 @@ from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
+
+from common.messages.perception import FaceEntry
+from common.messages.sensors import CameraInfo
 
 Vector = NDArray[np.float64]
 
@@ -57,6 +65,30 @@ class Percept:
 
     azimuth: float
     position: Vector | None = None
+
+
+def view_of_camera(camera: CameraInfo) -> View:
+    """The horizontal field of view of a camera with a pose, in the world."""
+    _, axis = camera.ray(camera.cx, camera.cy)
+    return View(float(np.arctan2(axis[1], axis[0])), float(np.arctan(camera.width / 2 / camera.fx)))
+
+
+def pan_towards(camera: CameraInfo, azimuth: float) -> float:
+    """The head's pan that looks towards world ``azimuth``: the view's azimuth less the
+    base's heading (``camera.pan`` is the head's pan now)."""
+    heading = view_of_camera(camera).azimuth - (camera.pan or 0.0)
+    return float((azimuth - heading + np.pi) % (2 * np.pi) - np.pi)
+
+
+def percept_of(camera: CameraInfo, face: FaceEntry) -> Percept:
+    """A face of ``camera``'s image (its box; its position, if any, in the camera's
+    optical frame) as the person memory reads it: direction and place in the world."""
+    _, direction = camera.ray(face.box.u + face.box.width / 2, face.box.v + face.box.height / 2)
+    position = None
+    if face.position is not None and camera.pose is not None:
+        pose = camera.pose.to_matrix()
+        position = pose[:3, :3] @ face.position.to_numpy() + pose[:3, 3]
+    return Percept(float(np.arctan2(direction[1], direction[0])), position)
 
 
 @dataclass(frozen=True)
@@ -194,6 +226,48 @@ class VoiceValidator:
         return [src for src in self.sources_ if src.state is Validation.TRUSTED]
 
 
+class HeadPolicy:
+    """Where person attention turns the head: to the newest sound out of view whose
+    validation is pending and that is still heard ("a short turn of its head to the
+    corresponding direction looking for potential communication partners", seed lines
+    4435–4437) — unless a trusted voice is speaking: the robot stays with the person
+    talking to it (and so ignores the localiser's faint second peaks while they talk).
+
+    Attributes
+    ----------
+    target_ : Source or None
+        The source the head was last turned to.
+    """
+
+    def __init__(self, settings: Settings | None = None, speaking: float = 0.5) -> None:
+        self.settings = settings or Settings()
+        self.speaking = speaking  # seconds since a source was heard: it still sounds
+        self.target_: Source | None = None
+
+    def look(self, stamp: float, sources: Sequence[Source], view: View) -> float | None:
+        """The azimuth to turn to at ``stamp``, or None to leave the head as it is
+        (nothing new to look at, already turning to it, or listening to a voice)."""
+        if any(
+            src.state is Validation.TRUSTED and stamp - src.heard <= self.speaking
+            for src in sources
+        ):
+            return None
+        unseen = [
+            src
+            for src in sources
+            if src.state is Validation.PENDING
+            and stamp - src.heard <= self.speaking
+            and not view.holds(src.azimuth, self.settings.margin)
+        ]
+        if not unseen:
+            return None
+        newest = max(unseen, key=lambda src: src.heard)
+        if newest is self.target_:
+            return None
+        self.target_ = newest
+        return newest.azimuth
+
+
 # -- person memory (Fig. 6) -----------------------------------------------------------------
 
 
@@ -323,6 +397,46 @@ class PersonMemory:
 
 
 Known = TypeVar("Known", Source, Person)
+
+
+class PersonAttention:
+    """Voice validation, person memory and where to turn the head, frame by frame.
+
+    Attributes
+    ----------
+    validator : VoiceValidator
+    memory : PersonMemory
+    policy : HeadPolicy
+    """
+
+    def __init__(self, settings: Settings | None = None) -> None:
+        self.settings = settings or Settings()
+        self.validator = VoiceValidator(self.settings)
+        self.memory = PersonMemory(self.settings)
+        self.policy = HeadPolicy(self.settings)
+
+    def hear(self, stamp: float, azimuths: Sequence[float]) -> list[Source]:
+        """The followed source of each azimuth of one audio chunk."""
+        return self.validator.hear(stamp, azimuths)
+
+    def see(
+        self, stamp: float, view: View, faces: Sequence[Percept], head_free: bool = True
+    ) -> float | None:
+        """Both machines on by one frame; the azimuth to turn the head to, if any (never
+        while the head is not free: another service is using it)."""
+        self.validator.see(view, [f.azimuth for f in faces])
+        voices = [source.azimuth for source in self.validator.trusted()]
+        self.memory.update(stamp, view, faces, voices)
+        return self.policy.look(stamp, self.validator.sources_, view) if head_free else None
+
+    def person_at(self, azimuth: float) -> Person | None:
+        """The known person nearest ``azimuth`` within the gate."""
+        near = [
+            (angle_between(p.azimuth, azimuth), p.id, p)
+            for p in self.memory.persons_
+            if angle_between(p.azimuth, azimuth) <= self.settings.gate
+        ]
+        return min(near)[2] if near else None
 
 
 def _assign(

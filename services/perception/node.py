@@ -12,7 +12,8 @@ Each chunk of stereo audio (``sensors/audio``) goes through the speaker localisa
 (Speakers) with where their voice validation stands.  Each image's faces, placed in the
 world by the camera's pose, move the voice validation and the person memory on
 (:mod:`~services.perception.attention`); the memory goes out on ``perception/persons``
-(Persons).
+(Persons).  While the OAS is idle (``oas/state`` ObjAlert), a sound not yet judged out of
+view turns the head there (``sensors/camera/command``).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from common.bus import Bus
 from common.errors import BusError
 from common.imaging import view_of
 from common.messages.geometry import Vec3
+from common.messages.oas import OasState
 from common.messages.perception import (
     Face,
     FaceEntry,
@@ -36,15 +38,14 @@ from common.messages.perception import (
     Speakers,
 )
 from common.messages.scene import Match, SceneEvent, SceneObjectBody, SceneObjects, SceneQuery
-from common.messages.sensors import AudioChunk, CameraInfo, Image, PointCloud
+from common.messages.sensors import AudioChunk, CameraCommand, CameraInfo, Image, PointCloud
 from services.perception.attention import (
-    Percept,
-    PersonMemory,
+    PersonAttention,
     Settings,
     Validation,
-    View,
-    VoiceValidator,
-    angle_between,
+    pan_towards,
+    percept_of,
+    view_of_camera,
 )
 from services.perception.core import Perception
 from services.perception.speakers import Geometry, SpeakerLocalizer
@@ -65,6 +66,8 @@ class PerceptionNode:
         self.bus = bus
         self.perception = Perception(seed=seed)
         self.camera: CameraInfo | None = None
+        #: The newest image, until the calibration of its stamp comes (just after it).
+        self.image: Image | None = None
         self.cloud: PointCloud | None = None
         self.tof: CameraInfo | None = None
         self.objects: dict[str, np.ndarray] = {}
@@ -79,9 +82,12 @@ class PerceptionNode:
         bus.subscribe(bus.key("scene_model", "event", "*"), SceneEvent, self.on_scene, stream=False)
         self.localizer = SpeakerLocalizer(microphones or Geometry())
         self.speakers = bus.publisher(bus.own("speakers"), stream=True)
-        self.validator = VoiceValidator(attention)
-        self.memory = PersonMemory(attention)
+        self.attention = PersonAttention(attention)
         self.persons = bus.publisher(bus.own("persons"), stream=True)
+        self.head = bus.publisher(bus.key("sensors", "camera", "command"), stream=False)
+        #: Whether the head is ours to turn: not while the OAS attends to an object.
+        self.head_free = True
+        bus.subscribe(bus.key("oas", "state"), OasState, self.on_oas, stream=False)
         bus.subscribe(bus.key("sensors", "audio"), AudioChunk, self.on_audio, stream=False)
         self._ask_scene()
 
@@ -111,8 +117,13 @@ class PerceptionNode:
         else:
             self._know(event.object)
 
+    def on_oas(self, state: OasState) -> None:
+        self.head_free = state.state == "ObjAlert"
+
     def on_camera(self, info: CameraInfo) -> None:
         self.camera = info
+        if self.image is not None and self.image.stamp == info.stamp:
+            self._see(self.image, info)
 
     def on_cloud(self, cloud: PointCloud) -> None:
         self.cloud = cloud
@@ -128,7 +139,17 @@ class PerceptionNode:
                 f"perception reads bgr8 images, found {image.pixel_format}",
             )
             return
-        camera, tof, cloud = self.camera, self.tof, self.cloud
+        # an image goes with the calibration of its own stamp: the head may be turning
+        held, self.image = self.image, image
+        if held is not None:  # its calibration never came: it goes with the newest
+            self._see(held, self.camera)
+        if self.camera is not None and self.camera.stamp == image.stamp:
+            self._see(image, self.camera)
+
+    def _see(self, image: Image, camera: CameraInfo | None) -> None:
+        if self.image is image:
+            self.image = None
+        tof, cloud = self.tof, self.cloud
         view = view_of(image, camera, cloud, tof) if camera and tof and cloud else None
         pixels = view.image if view is not None else image.pixels.to_numpy()
         seen = self.perception.update(image.stamp, pixels, view, list(self.objects.items()))
@@ -136,17 +157,18 @@ class PerceptionNode:
         self.out["hands"].put(Hand(stamp=image.stamp, frame="camera", hands=seen.hands))
         self.out["gesture"].put(seen.gesture)
         if camera is not None and camera.pose is not None:
-            self._attend(image.stamp, camera, camera.pose.to_matrix(), seen.faces)
+            self._attend(image.stamp, camera, seen.faces)
 
-    def _attend(
-        self, stamp: float, camera: CameraInfo, pose: np.ndarray, faces: list[FaceEntry]
-    ) -> None:
-        """Voice validation and person memory by the faces of one frame, in the world."""
-        view = _view(camera)
-        percepts = [_percept(camera, pose, face) for face in faces]
-        self.validator.see(view, [p.azimuth for p in percepts])
-        voices = [source.azimuth for source in self.validator.trusted()]
-        persons = self.memory.update(stamp, view, percepts, voices)
+    def _attend(self, stamp: float, camera: CameraInfo, faces: list[FaceEntry]) -> None:
+        """Person attention by the faces of one frame, in the world."""
+        view = view_of_camera(camera)
+        percepts = [percept_of(camera, face) for face in faces]
+        target = self.attention.see(stamp, view, percepts, head_free=self.head_free)
+        if target is not None and camera.pan is not None:  # a camera on a pan-tilt head
+            pan, tilt = pan_towards(camera, target), camera.tilt or 0.0
+            self.head.put(CameraCommand(stamp=stamp, id=self.bus.request_id(), pan=pan, tilt=tilt))
+            log.info("turning the head to a sound at %.0f°", np.degrees(target))
+        memory = self.attention.memory
         entries = [
             PersonEntry(
                 id=p.id,
@@ -157,9 +179,9 @@ class PerceptionNode:
                 last_seen=p.seen,
                 position=None if p.position is None else Vec3.of(p.position.round(3)),
             )
-            for p in persons
+            for p in memory.persons_
         ]
-        forgotten = [ForgottenEntry(id=p.id) for p in self.memory.forgotten_]
+        forgotten = [ForgottenEntry(id=p.id) for p in memory.forgotten_]
         self.persons.put(Persons(stamp=stamp, frame="world", persons=entries, forgotten=forgotten))
 
     def on_audio(self, chunk: AudioChunk) -> None:
@@ -177,36 +199,17 @@ class PerceptionNode:
         except ValueError as exc:
             self.bus.report(self.bus.key("sensors", "audio"), "invalid", str(exc))
             return
-        followed = self.validator.hear(chunk.stamp, [s.azimuth for s in sources])
-        gate = self.validator.settings.gate
+        followed = self.attention.hear(chunk.stamp, [s.azimuth for s in sources])
         speakers = []
         for source, validation in zip(sources, followed, strict=True):
-            person = next(
-                (p.id for p in self.memory.persons_
-                 if angle_between(p.azimuth, source.azimuth) <= gate), None,
-            )  # fmt: skip
+            person = self.attention.person_at(source.azimuth)
             speakers.append(
                 Speaker(
                     azimuth=round(source.azimuth, 4),
                     confidence=round(source.strength, 4),
                     voice=validation.state is Validation.TRUSTED,
-                    person=person,
+                    person=None if person is None else person.id,
                     validation=validation.state.value,
                 )
             )
         self.speakers.put(Speakers(stamp=chunk.stamp, frame="world", speakers=speakers))
-
-
-def _view(camera: CameraInfo) -> View:
-    """The horizontal field of view of a calibrated camera, in the world."""
-    _, axis = camera.ray(camera.cx, camera.cy)
-    return View(float(np.arctan2(axis[1], axis[0])), float(np.arctan(camera.width / 2 / camera.fx)))
-
-
-def _percept(camera: CameraInfo, pose: np.ndarray, face: FaceEntry) -> Percept:
-    """A face as the person memory reads it: its direction and, with depth, its place."""
-    _, direction = camera.ray(face.box.u + face.box.width / 2, face.box.v + face.box.height / 2)
-    position = None
-    if face.position is not None:
-        position = pose[:3, :3] @ face.position.to_numpy() + pose[:3, 3]
-    return Percept(float(np.arctan2(direction[1], direction[0])), position)

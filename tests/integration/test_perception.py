@@ -68,8 +68,9 @@ def test_speakers_come_from_the_audio_and_bad_chunks_give_an_error(perception):
         assert not speaker.voice  # no camera, no face: not validated as a voice
 
 
-# Anna stands in the camera's view and says hello after 8 s (perception is up by then);
-# Bert, 55° to the left and out of the view (±25°), calls the robot after 12 s.
+# The seed's Fig. 8: Anna stands in the camera's view and says hello after 8 s (perception
+# is up by then); Bert, 55° to the left and out of the view (±25°), calls the robot after
+# 12 s.
 SCENARIO = f"""base = "{ROOT / "deploy" / "scenarios" / "default.toml"}"
 name = "anna-in-view-bert-beside"
 duration = 60.0
@@ -104,8 +105,8 @@ duration = 12.0
 [[people.script]]
 activity = "idle"
 face = "robot"
-say = "Robot, look at me"
-duration = 3.0
+say = "Robot, look at me, I am over here by the door, would you come and help me"
+duration = 6.0
 [[people.script]]
 activity = "idle"
 face = "robot"
@@ -130,7 +131,7 @@ def world(tmp_path_factory):
 
 
 @WORLD
-def test_a_voice_is_trusted_when_its_face_is_in_view_and_waits_when_it_is_not(world):
+def test_a_call_from_out_of_view_turns_the_head_and_the_memory_keeps_the_first_person(world):
     with world.client() as bus:
         speakers, persons, truth = Collector(), Collector(), Collector()
         for key, into in (
@@ -141,9 +142,10 @@ def test_a_voice_is_trusted_when_its_face_is_in_view_and_waits_when_it_is_not(wo
             bus.subscribe(key, Persons if into is persons else Speakers, into, stream=False,
                           capacity=4096)  # fmt: skip
 
-        def bert_has_spoken() -> bool:  # and a second has passed since
+        def bert_has_spoken() -> bool:  # and perception is two seconds past it
             spoke = [d.stamp for d in truth.snapshot() if any(s.person == 2 for s in d.speakers)]
-            return bool(spoke) and truth.snapshot()[-1].stamp > max(spoke) + 1.0
+            seen = persons.snapshot()
+            return bool(spoke and seen) and seen[-1].stamp > max(spoke) + 2.0
 
         with spinning(bus):
             wait_for(bert_has_spoken, timeout=90)
@@ -161,13 +163,16 @@ def test_a_voice_is_trusted_when_its_face_is_in_view_and_waits_when_it_is_not(wo
     trusted = [s for s in anna if s.validation == "trusted"]
     assert len(trusted) >= 0.8 * len(anna)
     assert all(s.voice and s.person is not None for s in trusted)
-    # Bert is out of view: the decision waits (nobody turns the head here)
+    # Bert is out of view: the head turns to his voice, and there is his face
     assert np.median([np.degrees(s.azimuth) for s in bert]) == pytest.approx(55.0, abs=10.0)
-    assert {s.validation for s in bert} == {"pending"} and not any(s.voice for s in bert)
-    last = persons.snapshot()[-1]
-    (person,) = last.persons  # Anna, grounded and trusted; Bert was never seen
-    assert person.state == "grounded" and person.trusted and not person.moving
-    assert person.id == trusted[0].person
-    assert np.degrees(person.azimuth) == pytest.approx(-8.5, abs=4.0)
-    assert person.position is not None
-    assert np.hypot(person.position.x - 2.0, person.position.y + 0.3) < 0.4
+    assert bert[0].validation == "pending" and not bert[0].voice
+    assert bert[-1].validation == "trusted" and bert[-1].voice  # he talks on for 5.5 s
+    # Anna, out of view now, trusted and standing when the head left her, is memorized
+    by_state = {p.state: p for p in persons.snapshot()[-1].persons}
+    assert set(by_state) == {"memorized", "grounded"}
+    anna_kept, bert_seen = by_state["memorized"], by_state["grounded"]
+    assert anna_kept.id == trusted[0].person and anna_kept.trusted
+    assert np.degrees(anna_kept.azimuth) == pytest.approx(-8.5, abs=4.0)
+    assert np.hypot(anna_kept.position.x - 2.0, anna_kept.position.y + 0.3) < 0.4
+    assert bert_seen.id == bert[-1].person and bert_seen.trusted and not bert_seen.moving
+    assert np.degrees(bert_seen.azimuth) == pytest.approx(54.8, abs=4.0)

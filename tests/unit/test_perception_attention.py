@@ -8,12 +8,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from common.messages.geometry import Box2, Vec3
+from common.messages.perception import FaceEntry
+from common.messages.sensors import CameraCommand
 from services.perception.attention import (
     MEMORY_TRANSITIONS,
     VOICE_TRANSITIONS,
     Anchor,
     Look,
     Percept,
+    PersonAttention,
     PersonMemory,
     Settings,
     Sight,
@@ -21,7 +25,13 @@ from services.perception.attention import (
     View,
     VoiceValidator,
     angle_between,
+    pan_towards,
+    percept_of,
+    view_of_camera,
 )
+from services.sensors.__main__ import load_scenario
+from services.sensors.core import World
+from tests.conftest import ROOT
 
 DT = 1 / 15
 HALF = np.radians(25.0)
@@ -186,3 +196,60 @@ def test_two_faces_are_two_persons_and_each_face_goes_to_the_nearest():
     assert np.degrees(second.azimuth) == pytest.approx(7.0)
     memory.update(2 * DT, view(0), [face(-8.0)], voices=[np.radians(-8.0)])
     assert first.trusted and not second.trusted
+
+
+# -- the three together, and the camera --
+
+
+def test_a_call_out_of_view_turns_the_head_once_unless_a_partner_is_talking():
+    attention = PersonAttention()
+    anna = np.radians(-8.0)
+    attention.hear(0.0, [anna])
+    assert attention.see(0.0, view(0), [Percept(anna)]) is None  # her face: trusted, in view
+    assert attention.person_at(anna).trusted
+    bert = np.radians(55.0)
+    attention.hear(0.1, [anna, bert])  # Bert calls while Anna talks: the robot stays
+    assert attention.see(0.1, view(0), [Percept(anna)]) is None
+    attention.hear(1.0, [bert])  # Anna has stopped
+    assert attention.see(1.0, view(0), [Percept(anna)], head_free=False) is None  # the OAS
+    assert attention.see(1.0, view(0), [Percept(anna)]) == pytest.approx(bert)
+    attention.hear(1.1, [bert])
+    assert attention.see(1.1, view(20), []) is None  # turning there already
+    attention.see(1.2, view(50), [Percept(np.radians(54.0))])
+    (source,) = [s for s in attention.validator.sources_ if s.azimuth == bert]
+    assert source.state is Validation.TRUSTED
+    by_id = {p.id: p for p in attention.memory.persons_}
+    assert by_id[1].state is Anchor.MEMORIZED and by_id[2].state is Anchor.GROUNDED
+    assert attention.person_at(bert).id == 2 and attention.person_at(np.radians(120)) is None
+
+
+def test_a_stale_sound_does_not_turn_the_head():
+    attention = PersonAttention()
+    attention.hear(0.0, [np.radians(70.0)])
+    assert attention.see(1.0, view(0), []) is None  # heard a second ago: gone quiet
+
+
+@pytest.fixture(scope="module")
+def world():
+    return World(load_scenario(ROOT / "deploy" / "scenarios" / "default.toml"))
+
+
+def test_the_camera_says_where_it_looks_and_how_to_turn_it(world):
+    info = dict(world.camera(0.0))["camera/info"]
+    ahead = view_of_camera(info)
+    assert ahead.azimuth == pytest.approx(0.0, abs=1e-6)
+    assert np.degrees(ahead.half_width) == pytest.approx(25.0, abs=0.1)  # 50° wide
+    world.command(CameraCommand(stamp=0.0, id="c1", pan=0.6, tilt=info.tilt), 0.0)
+    turned = dict(world.camera(1.0))["camera/info"]
+    assert view_of_camera(turned).azimuth == pytest.approx(0.6, abs=1e-6)
+    assert pan_towards(turned, -0.2) == pytest.approx(-0.2, abs=1e-6)
+    centre = FaceEntry(
+        id=1, confidence=1.0, gaze="toward",
+        box=Box2(u=turned.cx - 10, v=turned.cy - 12, width=20, height=24),
+        position=Vec3(x=0.0, y=0.0, z=2.0),  # 2 m along the optical axis
+    )  # fmt: skip
+    percept = percept_of(turned, centre)
+    assert percept.azimuth == pytest.approx(0.6, abs=1e-3)
+    camera = turned.pose.to_matrix()[:3, 3]
+    assert np.linalg.norm(percept.position - camera) == pytest.approx(2.0)
+    assert np.arctan2(*(percept.position - camera)[1::-1]) == pytest.approx(0.6, abs=1e-3)
