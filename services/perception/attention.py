@@ -28,8 +28,9 @@ directions in radians, positive to the left; stamps are seconds.
 from __future__ import annotations
 
 import itertools
+from collections import deque
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import TypeVar
 
@@ -115,8 +116,9 @@ class Settings:
         moving rather than standing.
     distance : float
         Metres assumed between robot and person when a face has no depth (seed: 1.1 m).
-    smoothing : float
-        Weight of the newest displacement in the speed estimate.
+    window : float
+        Seconds the speed is measured over: a face cut by the image's edge shifts its
+        centre by a few pixels a frame, a walk goes on.
     """
 
     gate: float = np.radians(10.0)
@@ -124,9 +126,9 @@ class Settings:
     persist: float = 2.0
     reentry: float = 3.0
     margin: float = np.radians(2.0)
-    walking: float = 0.3
+    walking: float = 0.6
     distance: float = 1.1
-    smoothing: float = 0.5
+    window: float = 0.5
 
 
 # -- voice validation (Fig. 5) --------------------------------------------------------------
@@ -297,8 +299,9 @@ class Person:
     since: float  # stamp the current state began
     state: Anchor = Anchor.GROUNDED
     trusted: bool = False  # their voice was validated by their face
-    speed: float = 0.0  # m/s, smoothed
+    speed: float = 0.0  # m/s, over the last ``window`` seconds
     moving: bool = False  # faster than walking pace
+    track: deque[tuple[float, Percept]] = field(default_factory=deque, repr=False)
 
 
 def _keep_if_trusted_and_standing(person: Person, now: float, s: Settings) -> Anchor:
@@ -358,6 +361,7 @@ class PersonMemory:
             face = faces[i]
             if person is None:
                 person = Person(next(self._ids), face.azimuth, face.position, stamp, stamp)
+                person.track.append((stamp, face))
                 self.persons_.append(person)
             else:
                 self._move(person, stamp, face)
@@ -380,16 +384,21 @@ class PersonMemory:
         return self.persons_
 
     def _move(self, person: Person, stamp: float, percept: Percept) -> None:
-        """The person's new place and smoothed speed (Euclidean when both places have
-        depth, else the arc at the assumed distance)."""
+        """The person's new place, and their speed from where they were ``window``
+        seconds ago (Euclidean when both places have depth, else the arc at the assumed
+        distance)."""
         s = self.settings
-        dt = stamp - person.seen
-        if dt > 0:
-            if percept.position is not None and person.position is not None:
-                step = float(np.linalg.norm(percept.position - person.position))
+        track = person.track
+        track.append((stamp, percept))
+        while len(track) > 2 and stamp - track[1][0] >= s.window:
+            track.popleft()
+        then, before = track[0]
+        if stamp - then >= s.window / 2:
+            if percept.position is not None and before.position is not None:
+                step = float(np.linalg.norm(percept.position - before.position))
             else:
-                step = angle_between(percept.azimuth, person.azimuth) * s.distance
-            person.speed += s.smoothing * (step / dt - person.speed)
+                step = angle_between(percept.azimuth, before.azimuth) * s.distance
+            person.speed = step / (stamp - then)
             person.moving = person.speed > s.walking
         person.azimuth, person.seen = percept.azimuth, stamp
         if percept.position is not None:

@@ -4,9 +4,10 @@ Skin occupies a narrow band of hue and a moderate saturation whatever its bright
 (Sobottka and Pitas' observation in HSV, here in the HSI model the OAS and the scene model
 use, :func:`services.oas.vision.hsi`).  :class:`SkinSegmenter` marks the pixels in that
 band, opens the map to drop the specks of wood grain and cloth, and returns its blobs;
-:func:`face_and_hands` takes the face to be the highest of the large blobs and the hands
-the blobs within an arm's reach of it.  The default band covers 94 % of the skin pixels
-of the simulated people under the lighting of the scenarios (5–40°, 0.15–0.45).
+:func:`face_and_hands` takes the face to be the highest of the large blobs shaped like a
+face and the hands the blobs within an arm's reach of it.  The default band covers 94 % of
+the skin pixels of the simulated people under the lighting of the scenarios (5–40°,
+0.15–0.45).
 """
 
 from __future__ import annotations
@@ -25,11 +26,13 @@ Mask = NDArray[np.bool_]
 
 @dataclass(frozen=True)
 class Blob:
-    """A connected skin region: its box, pixel count and centroid (u, v)."""
+    """A connected skin region: its box, pixel count and centroid (u, v), and whether the
+    image's edge cuts it."""
 
     box: Box
     area: int
     centre: tuple[float, float]
+    cut: bool = False
 
 
 @dataclass(frozen=True)
@@ -71,11 +74,18 @@ class SkinSegmenter:
         count, _, stats, centroids = cv2.connectedComponentsWithStats(
             self.transform(bgr).astype(np.uint8), connectivity=8
         )
+        height, width = bgr.shape[:2]
         out = [
             Blob(
                 Box(*(int(x) for x in stats[k][:4])),
                 int(stats[k][4]),
                 (float(centroids[k][0]), float(centroids[k][1])),
+                cut=bool(
+                    stats[k][0] == 0
+                    or stats[k][1] == 0
+                    or stats[k][0] + stats[k][2] == width
+                    or stats[k][1] + stats[k][3] == height
+                ),
             )
             for k in range(1, count)
             if stats[k][4] >= self.min_area
@@ -83,19 +93,27 @@ class SkinSegmenter:
         return sorted(out, key=lambda b: -b.area)
 
 
+#: Height over width of a face's blob (the face and the neck below it stand 1.0–1.8 in
+#: the simulated scenarios): a skin-coloured book spine or poster strip is not a face.
+FACE_SHAPE = (0.8, 2.5)
+
+
 def face_and_hands(blobs: list[Blob], reach: float = 6.0) -> tuple[Blob | None, list[Blob]]:
     """The face and up to two hands among the skin blobs.
 
-    The face is the largest blob, and of blobs within 20 % of its size the highest (a
-    hand waved beside the head can be as high, but at the distances of a conversation it
-    is smaller than the face); a hand is
+    The face is the largest blob of a face's shape (:data:`FACE_SHAPE`) that the image's
+    edge does not cut (a hand at the bottom edge is as tall as wide), and of those
+    within 20 % of its size the highest (a hand waved beside the head can be as high, but
+    at the distances of a conversation it is smaller than the face); a hand is
     a smaller blob within ``reach`` face widths of it sideways and not above its top, at
     least a tenth of its size.  Without a face there are no hands: a skin-coloured speck
     on the table has no arm.
     """
-    if not blobs:
+    low, high = FACE_SHAPE
+    faces = [b for b in blobs if not b.cut and low <= b.box.height / max(b.box.width, 1) <= high]
+    if not faces:
         return None, []
-    large = [b for b in blobs if b.area >= 0.8 * blobs[0].area]
+    large = [b for b in faces if b.area >= 0.8 * faces[0].area]
     face = min(large, key=lambda b: b.box.v)
     side = reach * max(face.box.width, 1)
     hands = [

@@ -116,3 +116,27 @@ def test_blobs_come_largest_first_and_none_below_the_least_area():
     areas = [b.area for b in blobs]
     assert areas == sorted(areas, reverse=True)
     assert min(areas) >= SEGMENTER.min_area
+
+
+@pytest.mark.parametrize(
+    ("rows", "columns", "why"),
+    [
+        (slice(100, 110), slice(40, 110), "a strip of the wall's posters: four times as wide"),
+        (slice(40, 130), slice(40, 48), "a book spine: eleven times as tall"),
+        (slice(200, 240), slice(40, 70), "cut by the image's bottom edge: a hand held low"),
+    ],
+)
+def test_a_skin_blob_shaped_or_placed_unlike_a_face_is_no_face(rows, columns, why):
+    pixels = image(DEFAULT_SCENARIO, 14.0).copy()
+    face, _ = face_and_hands(SEGMENTER.blobs(pixels))
+    assert face is not None
+    mask = SEGMENTER.transform(pixels)
+    box = face.box
+    skin = pixels[box.v : box.v + box.height, box.u : box.u + box.width][
+        mask[box.v : box.v + box.height, box.u : box.u + box.width]
+    ]
+    pixels[rows, columns] = np.median(skin, axis=0).astype(np.uint8)  # larger than the face
+    blobs = SEGMENTER.blobs(pixels)
+    (patch,) = [b for b in blobs if inside(b.box, columns.start + 1, rows.start + 1)]
+    assert patch.area > face.area, why
+    assert face_and_hands(blobs)[0] == face, why
