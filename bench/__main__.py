@@ -12,6 +12,7 @@ from pathlib import Path
 
 from bench import (
     activity,
+    attention,
     bus,
     codec,
     dialog,
@@ -26,7 +27,7 @@ from bench import (
 from bench.report import machine
 
 MODULES = {m.__name__.rsplit(".", 1)[1]: m for m in (codec, bus, playback, supervisor, world,
-           scene_model, dialog, pointing, speakers, fusion, activity)}  # fmt: skip
+           scene_model, dialog, pointing, speakers, attention, fusion, activity)}  # fmt: skip
 
 
 def main(names: list[str]) -> None:
