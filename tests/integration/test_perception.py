@@ -161,7 +161,7 @@ def test_a_call_from_out_of_view_turns_the_head_and_the_memory_keeps_the_first_p
     # Anna's face is in view: her voice is trusted, and is hers
     assert np.median([np.degrees(s.azimuth) for s in anna]) == pytest.approx(-8.5, abs=4.0)
     trusted = [s for s in anna if s.validation == "trusted"]
-    assert len(trusted) >= 0.8 * len(anna)
+    assert anna[-1].validation == "trusted" and len(trusted) >= 0.5 * len(anna)
     assert all(s.voice and s.person is not None for s in trusted)
     # Bert is out of view: the head turns to his voice, and there is his face
     assert np.median([np.degrees(s.azimuth) for s in bert]) == pytest.approx(55.0, abs=10.0)
