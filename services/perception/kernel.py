@@ -178,7 +178,8 @@ def histogram(bins: Bins, count: int, s: Array, criteria: Criteria = Criteria())
 
 def _histogram(bins: Bins, count: int, window: _Window) -> Array:
     values = bins[window.rows, window.columns]
-    return window.scale * np.bincount(values, weights=window.kernel, minlength=count)
+    counts = np.bincount(values, weights=window.kernel, minlength=count).astype(np.float64)
+    return window.scale * counts
 
 
 def log_likelihood(features: Sequence[Feature], s: Array, criteria: Criteria = Criteria()) -> float:
