@@ -56,6 +56,9 @@ class FeedForwardNetwork:
         Iterations without a better validation loss before training stops.
     random_state : int
         Seeds the initial weights.
+    n_init : int
+        Trainings from different initial weights (seeds ``random_state`` onwards); the
+        one with the lowest validation loss is kept (the first, without validation).
 
     Attributes
     ----------
@@ -77,9 +80,10 @@ class FeedForwardNetwork:
         max_iter: int = 400,
         patience: int = 25,
         random_state: int = 0,
+        n_init: int = 1,
     ) -> None:
         for name, value, low in (("hidden", hidden, 1), ("max_iter", max_iter, 1),
-                                 ("patience", patience, 1)):  # fmt: skip
+                                 ("patience", patience, 1), ("n_init", n_init, 1)):  # fmt: skip
             if value < low:
                 raise ValueError(f"{name} must be at least {low}, found {value}")
         if alpha < 0:
@@ -92,6 +96,7 @@ class FeedForwardNetwork:
         self.max_iter = max_iter
         self.patience = patience
         self.random_state = random_state
+        self.n_init = n_init
 
     # -- parameters as one vector, for the optimiser --
 
@@ -141,25 +146,49 @@ class FeedForwardNetwork:
         self.scale_ = np.where(X.std(axis=0) > 1e-9, X.std(axis=0), 1.0)
         Z = (X - self.mean_) / self.scale_
         weight = self._balanced(y)
-        k, h = X.shape[1], self.hidden
-        rng = np.random.default_rng(self.random_state)
+        k = X.shape[1]
+        held_out = None
+        if validation is not None:
+            Xv = np.asarray(validation[0], dtype=float)
+            yv = np.asarray(validation[1], dtype=float)
+            held_out = ((Xv - self.mean_) / self.scale_, yv, self._balanced(yv))
+        best: tuple[float, Array, int] | None = None
+        for seed in range(self.random_state, self.random_state + self.n_init):
+            run = self._train(Z, y, weight, held_out, seed)
+            if best is None or run[0] < best[0]:  # nan (no validation) keeps the first
+                best = run
+        assert best is not None
+        loss, theta, iterations = best
+        self._set(theta, k)
+        self.n_iter_ = iterations
+        self.validation_loss_ = loss
+        return self
+
+    def _train(
+        self,
+        Z: Array,
+        y: Array,
+        weight: Array,
+        held_out: tuple[Array, Array, Array] | None,
+        seed: int,
+    ) -> tuple[float, Array, int]:
+        """One training from the initial weights of ``seed``: the validation loss, the
+        weights and the iterations of the kept weights."""
+        k, h = Z.shape[1], self.hidden
+        rng = np.random.default_rng(seed)
         bound = np.sqrt(6.0 / (k + h))  # Glorot's uniform bounds
         theta0 = np.concatenate(
             [rng.uniform(-bound, bound, k * h), np.zeros(h), rng.uniform(-bound, bound, h), [0.0]]
         )
         best_loss, best_theta, best_iteration = np.inf, theta0, 0
-        if validation is not None:
-            Xv = np.asarray(validation[0], dtype=float)
-            yv = np.asarray(validation[1], dtype=float)
-            Zv = (Xv - self.mean_) / self.scale_
-            weight_v = self._balanced(yv)
         iteration = 0
 
         def watch(intermediate_result: OptimizeResult) -> None:
             nonlocal iteration, best_loss, best_theta, best_iteration
             iteration += 1
-            if validation is None:
+            if held_out is None:
                 return
+            Zv, yv, weight_v = held_out
             self._set(intermediate_result.x, k)
             loss = float(weight_v @ self._cross_entropy(Zv, yv))
             if loss < best_loss:
@@ -172,12 +201,9 @@ class FeedForwardNetwork:
             self._loss, theta0, args=(Z, y, weight), jac=True, method="L-BFGS-B",
             callback=watch, options={"maxiter": self.max_iter},
         )  # fmt: skip
-        if validation is None:
-            best_loss, best_theta, best_iteration = np.nan, result.x, iteration
-        self._set(np.asarray(best_theta), k)
-        self.n_iter_ = best_iteration
-        self.validation_loss_ = float(best_loss)
-        return self
+        if held_out is None:
+            return np.nan, result.x, iteration
+        return float(best_loss), np.asarray(best_theta), best_iteration
 
     def _balanced(self, y: Array) -> Array:
         """Per-frame weights summing to 1, a positive's ``(negatives / positives) **

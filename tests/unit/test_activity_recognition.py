@@ -142,6 +142,26 @@ def test_same_seed_same_network_another_seed_another():
     assert not np.array_equal(first.w1_, other.w1_)
 
 
+def test_restarts_keep_the_training_with_the_lowest_validation_loss():
+    X, y = separable(0, 300)
+    Xv, yv = separable(1, 200)
+    alone = [
+        FeedForwardNetwork(max_iter=30, random_state=seed).fit(X, y, validation=(Xv, yv))
+        for seed in (7, 8, 9)
+    ]
+    best = FeedForwardNetwork(max_iter=30, random_state=7, n_init=3).fit(X, y, (Xv, yv))
+    assert best.validation_loss_ == min(n.validation_loss_ for n in alone)
+    kept = min(alone, key=lambda n: n.validation_loss_)
+    np.testing.assert_array_equal(best.w1_, kept.w1_)
+    # without a validation set there is nothing to choose by: the first training is kept
+    first = FeedForwardNetwork(max_iter=30, random_state=7, n_init=3).fit(X, y)
+    np.testing.assert_array_equal(
+        first.w1_, FeedForwardNetwork(max_iter=30, random_state=7).fit(X, y).w1_
+    )
+    with pytest.raises(ValueError, match="n_init must be at least 1, found 0"):
+        FeedForwardNetwork(n_init=0)
+
+
 def test_network_shapes_follow_inputs_and_hidden_neurons():
     X, y = separable(0, 100)
     network = FeedForwardNetwork(hidden=4, max_iter=20).fit(X, y)
