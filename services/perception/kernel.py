@@ -90,7 +90,9 @@ class Criteria:
     ----------
     max_iterations : int
     tolerance : float
-        Pixels: the search stops when no point of the ellipse's 1σ outline moves further.
+        Pixels: the search stops when no point of the ellipse's 1σ outline moves further
+        (the seed's "no new pixels included"; the shape creeps a fraction of a pixel an
+        iteration, so a coarser stop leaves it shrunk behind a moving object).
     gamma : float
         γ of eq. 4 (0.1 for the 2.5σ cut, seed §2.2).
     cut : float
@@ -101,8 +103,8 @@ class Criteria:
         Pixels: the least standard deviation along either axis.
     """
 
-    max_iterations: int = 30
-    tolerance: float = 0.5
+    max_iterations: int = 60
+    tolerance: float = 0.05
     gamma: float = 0.1
     cut: float = 2.5
     line_search: bool = False

@@ -1,0 +1,118 @@
+"""Bayesian tracking schemes over the kernel observation model (Zivkovic et al., seed §5).
+
+The motion model is the seed's random walk p(s_t | s_t−1) = N(s_t; s_t−1, Q) with Q
+diagonal (§3).  :class:`KalmanTracker` follows filterpy's shape (``predict`` then
+``update``): the Laplace approximation of §5.1 replaces the likelihood by a Gaussian at the
+mode the extended mean-shift finds from the predicted mean, with the covariance from the
+likelihood's curvature there, and the Kalman equations 18–22 do the rest.
+
+:func:`overlap` is the seed's measure of a track against the truth (eq. 31): the area
+both an ellipse and a box cover over the area either covers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from common.messages.geometry import Box2
+from services.perception.kernel import (
+    Array,
+    Criteria,
+    Feature,
+    extended_mean_shift,
+    log_likelihood,
+    moments_of,
+)
+
+#: Standard deviations of the random walk per frame: position (pixels), then scale_x,
+#: scale_y and skew (pixels of the Cholesky factor).
+MOTION = np.array([4.0, 4.0, 0.6, 0.6, 0.4])
+DEFAULT = Criteria()
+#: Steps of the second differences that measure the likelihood's curvature.
+CURVATURE_STEPS = np.array([1.0, 1.0, 0.5, 0.5, 0.5])
+
+
+@dataclass(frozen=True)
+class Laplace:
+    """The likelihood as a Gaussian: its mode m(z) and covariance R(z) (seed §5.1)."""
+
+    mode: Array
+    covariance: Array
+    log_likelihood: float
+    iterations: int
+
+
+def laplace(features: Sequence[Feature], start: Array, criteria: Criteria = DEFAULT) -> Laplace:
+    """The mode nearest ``start`` and the inverse of the likelihood's curvature there,
+    axis by axis (second differences; a flat or concave-up axis gets a wide variance)."""
+    found = extended_mean_shift(features, start, criteria)
+    s, centre = found.state, found.log_likelihood
+    variances = np.empty(len(s))
+    for j, h in enumerate(CURVATURE_STEPS):
+        step = np.zeros(len(s))
+        step[j] = h
+        up = log_likelihood(features, s + step, criteria)
+        down = log_likelihood(features, s - step, criteria)
+        curvature = -(up - 2 * centre + down) / h**2
+        variances[j] = 1.0 / curvature if curvature > 1e-6 else 1e6
+    return Laplace(s, np.diag(variances), centre, found.iterations)
+
+
+class KalmanTracker:
+    """The mean-shift Kalman filter (seed §5.1), filterpy-style.
+
+    Parameters
+    ----------
+    start : ndarray (5,)
+        The first frame's state (from its ground truth or a detection).
+    Q : ndarray (5,) or (5, 5), optional
+        Motion noise: standard deviations per frame (:data:`MOTION`) or a covariance.
+    criteria : Criteria
+
+    Attributes
+    ----------
+    x : ndarray (5,)
+        The state's mean.
+    P : ndarray (5, 5)
+        Its covariance.
+    last_ : Laplace or None
+        The last update's approximation of the likelihood.
+    """
+
+    def __init__(self, start: Array, Q: Array | None = None, criteria: Criteria = DEFAULT) -> None:
+        self.x = np.asarray(start, dtype=float).copy()
+        noise = MOTION if Q is None else np.asarray(Q, dtype=float)
+        self.Q = np.diag(noise**2) if noise.ndim == 1 else noise
+        self.P = self.Q.copy()
+        self.criteria = criteria
+        self.last_: Laplace | None = None
+
+    def predict(self) -> None:
+        """Eq. 18 with A = I: the mean stays, the covariance grows by Q."""
+        self.P = self.P + self.Q
+
+    def update(self, features: Sequence[Feature]) -> Array:
+        """Eqs. 20–22 with the Laplace approximation searched from the predicted mean."""
+        seen = laplace(features, self.x, self.criteria)
+        gain = self.P @ np.linalg.inv(self.P + seen.covariance)
+        self.x = self.x + gain @ (seen.mode - self.x)
+        self.P = (np.eye(len(self.x)) - gain) @ self.P
+        self.last_ = seen
+        return self.x
+
+
+def overlap(state: Array, box: Box2, shape: tuple[int, int]) -> float:
+    """|R_e ∩ R_gt| / |R_e ∪ R_gt| in pixels of an image of ``shape`` (rows, columns),
+    the ellipse being the state's 2σ region (a uniform ellipse's outline; eq. 31)."""
+    theta, V = moments_of(state)
+    rows, columns = np.mgrid[0 : shape[0], 0 : shape[1]]
+    d = np.stack([columns - theta[0], rows - theta[1]], axis=-1)
+    inside = np.einsum("...i,ij,...j->...", d, np.linalg.inv(V), d) <= 4.0
+    truth = np.zeros(shape, bool)
+    u0, v0 = max(round(box.u), 0), max(round(box.v), 0)
+    truth[v0 : round(box.v + box.height), u0 : round(box.u + box.width)] = True
+    union = np.count_nonzero(inside | truth)
+    return np.count_nonzero(inside & truth) / union if union else 0.0

@@ -1,0 +1,68 @@
+"""The kernel Kalman tracker on a short synthetic sequence, and the seed's overlap measure."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from common.messages.geometry import Box2
+from services.perception.kernel import HS_BINS, Feature, hue_saturation_bins, state_of, target_of
+from services.perception.kernel_tracking import KalmanTracker, laplace, overlap
+
+H, W = 240, 320
+
+
+def frame(k: int, rng: np.random.Generator) -> tuple[np.ndarray, Box2, np.ndarray]:
+    """Frame k: a red-and-blue player walking right (3 px a frame) and nearer (1 % a frame)
+    over a noisy green field with darker patches; its box and its pixels' moments."""
+    image = np.clip(np.full((H, W, 3), (60, 140, 60)) + rng.normal(0, 12, (H, W, 3)), 0, 255)
+    for u in range(20, W, 70):
+        image[40:200, u : u + 25] = (40, 90, 40)
+    centre = (int(80 + 3 * k), 120)
+    axes = (round(14 * 1.01**k), round(30 * 1.01**k))
+    mask = np.zeros((H, W), np.uint8)
+    cv2.ellipse(mask, centre, axes, 0, 0, 360, 1, -1)
+    kit = np.zeros((H, W, 3))
+    kit[: centre[1]], kit[centre[1] :] = (40, 40, 200), (200, 60, 30)
+    image = np.where(mask[..., None] > 0, kit + rng.normal(0, 10, (H, W, 3)), image)
+    v, u = np.nonzero(mask)
+    pixels = np.stack([u, v], axis=1).astype(float)
+    box = Box2(u=u.min(), v=v.min(), width=u.max() - u.min() + 1, height=v.max() - v.min() + 1)
+    state = state_of(pixels.mean(axis=0), np.cov(pixels.T, bias=True))
+    return np.clip(image, 0, 255).astype(np.uint8), box, state
+
+
+def test_the_overlap_of_an_ellipse_and_its_box_is_pi_over_4():
+    state = state_of(np.array([160.0, 120.0]), np.diag([20.0**2, 40.0**2]))
+    box = Box2(u=120, v=40, width=80, height=160)  # the 2σ ellipse's box
+    assert overlap(state, box, (H, W)) == pytest.approx(np.pi / 4, abs=0.01)
+    assert overlap(state, Box2(u=0, v=0, width=10, height=10), (H, W)) == 0.0
+
+
+def test_the_laplace_approximation_is_tight_where_the_likelihood_is_peaked():
+    rng = np.random.default_rng(0)
+    image, _, truth = frame(0, rng)
+    bins = hue_saturation_bins(image)
+    features = [Feature(bins, target_of(bins, HS_BINS**2, truth))]
+    seen = laplace(features, truth)
+    variances = np.diag(seen.covariance)
+    assert np.all(variances > 0)
+    assert np.all(np.sqrt(variances[:2]) < 6.0)  # the position, within a few pixels
+
+
+def test_the_kalman_tracker_follows_the_walking_player():
+    rng = np.random.default_rng(1)
+    image, box, start = frame(0, rng)
+    bins = hue_saturation_bins(image)
+    target = target_of(bins, HS_BINS**2, start)
+    tracker = KalmanTracker(start)
+    overlaps = []
+    for k in range(1, 31):
+        image, box, _ = frame(k, rng)
+        tracker.predict()
+        state = tracker.update([Feature(hue_saturation_bins(image), target)])
+        overlaps.append(overlap(state, box, (H, W)))
+    # the random walk (A = I) lags a walk a little; the best an ellipse can do is π/4
+    assert min(overlaps) > 0.45, np.round(overlaps, 2)
+    assert np.mean(overlaps) > 0.6
