@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from common.messages.geometry import Box2
 from services.perception.kernel import (
@@ -116,3 +117,76 @@ def overlap(state: Array, box: Box2, shape: tuple[int, int]) -> float:
     truth[v0 : round(box.v + box.height), u0 : round(box.u + box.width)] = True
     union = np.count_nonzero(inside | truth)
     return np.count_nonzero(inside & truth) / union if union else 0.0
+
+
+class BootstrapParticleFilter:
+    """The bootstrap particle filter (seed §5.3): particles drawn from the random walk,
+    weighted by the likelihood, resampled when their effective number falls below half.
+
+    Parameters
+    ----------
+    start : ndarray (5,)
+    particles : int
+        N (the seed's comparison: 200).
+    Q : ndarray (5,) or (5, 5), optional
+        As :class:`KalmanTracker`'s.
+    seed : int
+        Seeds the sampling.
+
+    Attributes
+    ----------
+    particles_ : ndarray (N, 5)
+    weights_ : ndarray (N,)
+        Normalised importance weights.
+    x : ndarray (5,)
+        The weighted mean of the particles: the estimate.
+    """
+
+    def __init__(
+        self,
+        start: Array,
+        particles: int = 200,
+        Q: Array | None = None,
+        criteria: Criteria = DEFAULT,
+        seed: int = 0,
+    ) -> None:
+        if particles < 1:
+            raise ValueError(f"particles must be at least 1, found {particles}")
+        noise = MOTION if Q is None else np.asarray(Q, dtype=float)
+        self.Q = np.diag(noise**2) if noise.ndim == 1 else noise
+        self.criteria = criteria
+        self.rng = np.random.default_rng(seed)
+        self.particles_ = np.tile(np.asarray(start, dtype=float), (particles, 1))
+        self.weights_ = np.full(particles, 1.0 / particles)
+        self.x = np.asarray(start, dtype=float).copy()
+
+    def predict(self) -> None:
+        """Each particle takes a step of the random walk (eq. 29's proposal)."""
+        steps = self.rng.multivariate_normal(np.zeros(len(self.x)), self.Q, len(self.particles_))
+        self.particles_ = _valid(self.particles_ + steps)
+
+    def update(self, features: Sequence[Feature]) -> Array:
+        """Weights ∝ the likelihood of each particle; the estimate; resampling if needed."""
+        logs = np.array([log_likelihood(features, p, self.criteria) for p in self.particles_])
+        weights = self.weights_ * np.exp(logs - logs.max())
+        self.weights_ = weights / weights.sum()
+        self.x = self.weights_ @ self.particles_
+        if 1.0 / np.sum(self.weights_**2) < len(self.weights_) / 2:
+            chosen = _systematic(self.weights_, self.rng)
+            self.particles_ = self.particles_[chosen]
+            self.weights_ = np.full(len(chosen), 1.0 / len(chosen))
+        return self.x
+
+
+def _valid(states: Array, least: float = 1.0) -> Array:
+    """States whose scales stay positive (a random walk may cross zero)."""
+    out = states.copy()
+    out[:, 2:4] = np.maximum(out[:, 2:4], least)
+    return out
+
+
+def _systematic(weights: Array, rng: np.random.Generator) -> NDArray[np.intp]:
+    """Systematic resampling: N evenly spaced draws from the weights' cumulative sum."""
+    n = len(weights)
+    positions = (rng.random() + np.arange(n)) / n
+    return np.minimum(np.searchsorted(np.cumsum(weights), positions), n - 1)

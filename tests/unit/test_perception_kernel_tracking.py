@@ -8,7 +8,12 @@ import pytest
 
 from common.messages.geometry import Box2
 from services.perception.kernel import HS_BINS, Feature, hue_saturation_bins, state_of, target_of
-from services.perception.kernel_tracking import KalmanTracker, laplace, overlap
+from services.perception.kernel_tracking import (
+    BootstrapParticleFilter,
+    KalmanTracker,
+    laplace,
+    overlap,
+)
 
 H, W = 240, 320
 
@@ -66,3 +71,26 @@ def test_the_kalman_tracker_follows_the_walking_player():
     # the random walk (A = I) lags a walk a little; the best an ellipse can do is π/4
     assert min(overlaps) > 0.45, np.round(overlaps, 2)
     assert np.mean(overlaps) > 0.6
+
+
+def test_the_bootstrap_particle_filter_follows_the_walking_player():
+    rng = np.random.default_rng(1)
+    image, box, start = frame(0, rng)
+    bins = hue_saturation_bins(image)
+    target = target_of(bins, HS_BINS**2, start)
+    tracker = BootstrapParticleFilter(start, particles=100, seed=5)
+    overlaps = []
+    for k in range(1, 21):
+        image, box, _ = frame(k, rng)
+        tracker.predict()
+        state = tracker.update([Feature(hue_saturation_bins(image), target)])
+        overlaps.append(overlap(state, box, (H, W)))
+    assert min(overlaps) > 0.45, np.round(overlaps, 2)
+    assert tracker.weights_.sum() == pytest.approx(1.0)
+    again = BootstrapParticleFilter(start, particles=100, seed=5)
+    again.predict()
+    first = BootstrapParticleFilter(start, particles=100, seed=5)
+    first.predict()
+    np.testing.assert_array_equal(again.particles_, first.particles_)  # seeded
+    with pytest.raises(ValueError, match="particles must be at least 1, found 0"):
+        BootstrapParticleFilter(start, particles=0)
