@@ -119,6 +119,118 @@ def overlap(state: Array, box: Box2, shape: tuple[int, int]) -> float:
     return np.count_nonzero(inside & truth) / union if union else 0.0
 
 
+@dataclass
+class Component:
+    """One Gaussian of a mixture: its weight, mean and covariance."""
+
+    weight: float
+    mean: Array
+    covariance: Array
+
+
+class MixtureKalmanTracker:
+    """The mixture Kalman filter (seed §5.2): the likelihood as a mixture of the Laplace
+    approximations at the modes found from K starts, each start drawn from the prediction
+    with probability α and uniformly over the image otherwise (eq. 23); the K × K(z)
+    updated components are cut back to K by sampling them by weight.
+
+    Parameters
+    ----------
+    start : ndarray (5,)
+    modes : int
+        K (seed: 5).
+    alpha : float
+        α of eq. 23 (seed: 0.9).
+    Q, criteria : as :class:`KalmanTracker`'s
+    seed : int
+        Seeds the starts and the sampling of components.
+
+    Attributes
+    ----------
+    components_ : list of Component
+    x : ndarray (5,)
+        The mean of the heaviest component: the estimate.
+    """
+
+    def __init__(
+        self,
+        start: Array,
+        modes: int = 5,
+        alpha: float = 0.9,
+        Q: Array | None = None,
+        criteria: Criteria = DEFAULT,
+        seed: int = 0,
+    ) -> None:
+        if modes < 1 or not 0 <= alpha <= 1:
+            raise ValueError(
+                f"modes must be at least 1 and alpha in [0, 1], found {modes}, {alpha}"
+            )
+        noise = MOTION if Q is None else np.asarray(Q, dtype=float)
+        self.Q = np.diag(noise**2) if noise.ndim == 1 else noise
+        self.modes, self.alpha, self.criteria = modes, alpha, criteria
+        self.rng = np.random.default_rng(seed)
+        self.x = np.asarray(start, dtype=float).copy()
+        self.components_ = [Component(1.0, self.x.copy(), self.Q.copy())]
+
+    def predict(self) -> None:
+        """Every component's covariance grows by Q (A = I)."""
+        for c in self.components_:
+            c.covariance = c.covariance + self.Q
+
+    def update(self, features: Sequence[Feature]) -> Array:
+        """Modes from K starts, the K × K(z) Kalman updates, K of them kept by weight."""
+        found = self._modes(features)
+        logs = np.array([m.log_likelihood for m in found])
+        rho = np.exp(logs - logs.max())
+        rho /= rho.sum()
+        updated = []
+        for c in self.components_:
+            for m, r in zip(found, rho, strict=True):
+                S = c.covariance + m.covariance
+                gain = c.covariance @ np.linalg.inv(S)
+                mean = c.mean + gain @ (m.mode - c.mean)
+                covariance = (np.eye(len(mean)) - gain) @ c.covariance
+                weight = c.weight * r * _gaussian(m.mode, c.mean, S)
+                updated.append(Component(weight, mean, covariance))
+        weights = np.array([c.weight for c in updated])
+        if not np.any(weights > 0):  # every mode far from every component: trust the modes
+            weights = np.repeat(rho, len(self.components_))
+        weights /= weights.sum()
+        chosen = self.rng.choice(len(updated), size=self.modes, p=weights)
+        kept: dict[int, float] = {}
+        for i in chosen:
+            kept[int(i)] = kept.get(int(i), 0.0) + 1.0 / self.modes
+        self.components_ = [
+            Component(w, updated[i].mean, updated[i].covariance) for i, w in kept.items()
+        ]
+        self.x = max(self.components_, key=lambda c: c.weight).mean.copy()
+        return self.x
+
+    def _modes(self, features: Sequence[Feature]) -> list[Laplace]:
+        """The distinct modes reached from K starts drawn as eq. 23."""
+        height, width = features[0].bins.shape[:2]
+        weights = np.array([c.weight for c in self.components_])
+        best = self.components_[int(np.argmax(weights))]
+        found: list[Laplace] = []
+        for _ in range(self.modes):
+            if self.rng.random() < self.alpha:
+                c = self.components_[self.rng.choice(len(weights), p=weights / weights.sum())]
+                start = _valid(self.rng.multivariate_normal(c.mean, c.covariance)[None])[0]
+            else:  # anywhere in the image, in the current shape
+                start = best.mean.copy()
+                start[:2] = self.rng.uniform([0, 0], [width, height])
+            seen = laplace(features, start, self.criteria)
+            if not any(np.linalg.norm(seen.mode - f.mode) < 2.0 for f in found):
+                found.append(seen)  # two searches that end in the same mode count once
+        return found
+
+
+def _gaussian(x: Array, mean: Array, covariance: Array) -> float:
+    d = x - mean
+    _, logdet = np.linalg.slogdet(2 * np.pi * covariance)
+    return float(np.exp(-0.5 * d @ np.linalg.solve(covariance, d) - 0.5 * logdet))
+
+
 class BootstrapParticleFilter:
     """The bootstrap particle filter (seed §5.3): particles drawn from the random walk,
     weighted by the likelihood, resampled when their effective number falls below half.

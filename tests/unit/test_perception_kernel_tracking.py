@@ -11,6 +11,7 @@ from services.perception.kernel import HS_BINS, Feature, hue_saturation_bins, st
 from services.perception.kernel_tracking import (
     BootstrapParticleFilter,
     KalmanTracker,
+    MixtureKalmanTracker,
     laplace,
     overlap,
 )
@@ -94,3 +95,22 @@ def test_the_bootstrap_particle_filter_follows_the_walking_player():
     np.testing.assert_array_equal(again.particles_, first.particles_)  # seeded
     with pytest.raises(ValueError, match="particles must be at least 1, found 0"):
         BootstrapParticleFilter(start, particles=0)
+
+
+def test_the_mixture_kalman_filter_follows_the_walking_player():
+    rng = np.random.default_rng(1)
+    image, box, start = frame(0, rng)
+    bins = hue_saturation_bins(image)
+    target = target_of(bins, HS_BINS**2, start)
+    tracker = MixtureKalmanTracker(start, modes=5, alpha=0.9, seed=2)
+    overlaps = []
+    for k in range(1, 13):
+        image, box, _ = frame(k, rng)
+        tracker.predict()
+        state = tracker.update([Feature(hue_saturation_bins(image), target)])
+        overlaps.append(overlap(state, box, (H, W)))
+        assert 1 <= len(tracker.components_) <= 5
+        assert sum(c.weight for c in tracker.components_) == pytest.approx(1.0)
+    assert min(overlaps) > 0.45, np.round(overlaps, 2)
+    with pytest.raises(ValueError, match="alpha in"):
+        MixtureKalmanTracker(start, alpha=1.5)
