@@ -1,10 +1,17 @@
 """Bayesian tracking schemes over the kernel observation model (Zivkovic et al., seed §5).
 
 The motion model is the seed's random walk p(s_t | s_t−1) = N(s_t; s_t−1, Q) with Q
-diagonal (§3).  :class:`KalmanTracker` follows filterpy's shape (``predict`` then
-``update``): the Laplace approximation of §5.1 replaces the likelihood by a Gaussian at the
-mode the extended mean-shift finds from the predicted mean, with the covariance from the
-likelihood's curvature there, and the Kalman equations 18–22 do the rest.
+diagonal (§3).  The four schemes follow filterpy's shape (``predict`` then ``update``):
+
+* :class:`KalmanTracker` (§5.1): the Laplace approximation replaces the likelihood by a
+  Gaussian at the mode the extended mean-shift finds from the predicted mean, with the
+  covariance from the likelihood's curvature there; the Kalman equations 18–22 do the rest;
+* :class:`MixtureKalmanTracker` (§5.2): the likelihood as a mixture of such Gaussians at the
+  modes found from K starts;
+* :class:`BootstrapParticleFilter` (§5.3): particles moved by the random walk and weighted
+  by the likelihood;
+* :class:`MeanShiftParticleFilter` (§5.3): particles moved by the random walk times the
+  mixture of modes, the proposal the seed introduces.
 
 :func:`overlap` is the seed's measure of a track against the truth (eq. 31): the area
 both an ellipse and a box cover over the area either covers.
@@ -12,7 +19,7 @@ both an ellipse and a box cover over the area either covers.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -180,9 +187,7 @@ class MixtureKalmanTracker:
     def update(self, features: Sequence[Feature]) -> Array:
         """Modes from K starts, the K × K(z) Kalman updates, K of them kept by weight."""
         found = self._modes(features)
-        logs = np.array([m.log_likelihood for m in found])
-        rho = np.exp(logs - logs.max())
-        rho /= rho.sum()
+        rho = _mode_weights(found)
         updated = []
         for c in self.components_:
             for m, r in zip(found, rho, strict=True):
@@ -207,22 +212,50 @@ class MixtureKalmanTracker:
         return self.x
 
     def _modes(self, features: Sequence[Feature]) -> list[Laplace]:
-        """The distinct modes reached from K starts drawn as eq. 23."""
-        height, width = features[0].bins.shape[:2]
         weights = np.array([c.weight for c in self.components_])
-        best = self.components_[int(np.argmax(weights))]
-        found: list[Laplace] = []
-        for _ in range(self.modes):
-            if self.rng.random() < self.alpha:
-                c = self.components_[self.rng.choice(len(weights), p=weights / weights.sum())]
-                start = _valid(self.rng.multivariate_normal(c.mean, c.covariance)[None])[0]
-            else:  # anywhere in the image, in the current shape
-                start = best.mean.copy()
-                start[:2] = self.rng.uniform([0, 0], [width, height])
-            seen = laplace(features, start, self.criteria)
-            if not any(np.linalg.norm(seen.mode - f.mode) < 2.0 for f in found):
-                found.append(seen)  # two searches that end in the same mode count once
-        return found
+        weights /= weights.sum()
+
+        def predicted() -> Array:
+            c = self.components_[self.rng.choice(len(weights), p=weights)]
+            return _valid(self.rng.multivariate_normal(c.mean, c.covariance)[None])[0]
+
+        best = self.components_[int(np.argmax(weights))].mean
+        return modes_from(
+            features, self.modes, self.alpha, predicted, best, self.rng, self.criteria
+        )
+
+
+def modes_from(
+    features: Sequence[Feature],
+    count: int,
+    alpha: float,
+    predicted: Callable[[], Array],
+    shape: Array,
+    rng: np.random.Generator,
+    criteria: Criteria = DEFAULT,
+) -> list[Laplace]:
+    """The distinct modes of the likelihood found from ``count`` starts drawn as eq. 23:
+    from the prediction (``predicted()``) with probability α, else anywhere in the image
+    in the shape of the state ``shape``; two searches that end within 2 px count once."""
+    height, width = features[0].bins.shape[:2]
+    found: list[Laplace] = []
+    for _ in range(count):
+        if rng.random() < alpha:
+            start = predicted()
+        else:
+            start = np.asarray(shape, dtype=float).copy()
+            start[:2] = rng.uniform([0, 0], [width, height])
+        seen = laplace(features, start, criteria)
+        if not any(np.linalg.norm(seen.mode - f.mode) < 2.0 for f in found):
+            found.append(seen)
+    return found
+
+
+def _mode_weights(found: Sequence[Laplace]) -> Array:
+    """ρ_j of eq. 24: each mode's share by its likelihood."""
+    logs = np.array([m.log_likelihood for m in found])
+    rho = np.exp(logs - logs.max())
+    return rho / rho.sum()
 
 
 def _gaussian(x: Array, mean: Array, covariance: Array) -> float:
@@ -283,11 +316,96 @@ class BootstrapParticleFilter:
         weights = self.weights_ * np.exp(logs - logs.max())
         self.weights_ = weights / weights.sum()
         self.x = self.weights_ @ self.particles_
+        self._resample()
+        return self.x
+
+    def _resample(self) -> None:
+        """Systematic resampling once the effective number of particles is below half."""
         if 1.0 / np.sum(self.weights_**2) < len(self.weights_) / 2:
             chosen = _systematic(self.weights_, self.rng)
             self.particles_ = self.particles_[chosen]
             self.weights_ = np.full(len(chosen), 1.0 / len(chosen))
+
+
+class MeanShiftParticleFilter(BootstrapParticleFilter):
+    """The particle filter with the mean-shift proposal (seed §5.3): each particle moves by
+    the product of its random walk and the likelihood's mixture of Laplace approximations
+    (the modes of :class:`MixtureKalmanTracker`), a share ``defensive`` of them by the
+    random walk alone so that no region the modes miss gets a zero proposal; the weights
+    are w ← w · p(z | s) p(s | s′) / q(s | s′, z) (eq. 28).
+
+    Parameters
+    ----------
+    start, particles, Q, criteria, seed : as :class:`BootstrapParticleFilter`'s
+    modes, alpha : as :class:`MixtureKalmanTracker`'s
+    defensive : float
+        The random walk's share of the proposal.
+    """
+
+    def __init__(
+        self,
+        start: Array,
+        particles: int = 200,
+        modes: int = 5,
+        alpha: float = 0.9,
+        defensive: float = 0.1,
+        Q: Array | None = None,
+        criteria: Criteria = DEFAULT,
+        seed: int = 0,
+    ) -> None:
+        super().__init__(start, particles, Q, criteria, seed)
+        self.modes, self.alpha, self.defensive = modes, alpha, defensive
+        self._previous = self.particles_.copy()
+
+    def predict(self) -> None:
+        """The proposal needs the frame: the move happens in :meth:`update`."""
+        self._previous = self.particles_.copy()
+
+    def update(self, features: Sequence[Feature]) -> Array:
+        found = self._modes(features)
+        rho = _mode_weights(found)
+        Q_inv = np.linalg.inv(self.Q)
+        n = len(self._previous)
+        moved = np.empty_like(self._previous)
+        proposal = np.empty(n)
+        for i, before in enumerate(self._previous):
+            # each mode's product with the random walk from this particle: a Gaussian
+            parts = []
+            for m, r in zip(found, rho, strict=True):
+                R_inv = np.linalg.inv(m.covariance)
+                P = np.linalg.inv(Q_inv + R_inv)
+                mean = P @ (Q_inv @ before + R_inv @ m.mode)
+                parts.append((r * _gaussian(m.mode, before, self.Q + m.covariance), mean, P))
+            share = np.array([w for w, _, _ in parts])
+            share = (1 - self.defensive) * share / share.sum() if share.sum() > 0 else share * 0
+            choices = [*parts, (0.0, before, self.Q)]
+            mixture = np.append(share, 1.0 - share.sum())
+            j = self.rng.choice(len(choices), p=mixture)
+            moved[i] = _valid(self.rng.multivariate_normal(choices[j][1], choices[j][2])[None])[0]
+            proposal[i] = sum(
+                w * _gaussian(moved[i], mean, P)
+                for w, (_, mean, P) in zip(mixture, choices, strict=True)
+            )
+        logs = np.array([log_likelihood(features, p, self.criteria) for p in moved])
+        prior = np.array(
+            [_gaussian(s, b, self.Q) for s, b in zip(moved, self._previous, strict=True)]
+        )
+        weights = self.weights_ * np.exp(logs - logs.max()) * prior / np.maximum(proposal, 1e-300)
+        self.particles_ = moved
+        self.weights_ = weights / weights.sum() if weights.sum() > 0 else np.full(n, 1.0 / n)
+        self.x = self.weights_ @ self.particles_
+        self._resample()
         return self.x
+
+    def _modes(self, features: Sequence[Feature]) -> list[Laplace]:
+        def predicted() -> Array:
+            before = self._previous[self.rng.choice(len(self.weights_), p=self.weights_)]
+            step = self.rng.multivariate_normal(np.zeros(len(before)), self.Q)
+            return _valid((before + step)[None])[0]
+
+        return modes_from(
+            features, self.modes, self.alpha, predicted, self.x, self.rng, self.criteria
+        )
 
 
 def _valid(states: Array, least: float = 1.0) -> Array:

@@ -11,6 +11,7 @@ from services.perception.kernel import HS_BINS, Feature, hue_saturation_bins, st
 from services.perception.kernel_tracking import (
     BootstrapParticleFilter,
     KalmanTracker,
+    MeanShiftParticleFilter,
     MixtureKalmanTracker,
     laplace,
     overlap,
@@ -114,3 +115,19 @@ def test_the_mixture_kalman_filter_follows_the_walking_player():
     assert min(overlaps) > 0.45, np.round(overlaps, 2)
     with pytest.raises(ValueError, match="alpha in"):
         MixtureKalmanTracker(start, alpha=1.5)
+
+
+def test_the_particle_filter_with_the_mean_shift_proposal_follows_the_walking_player():
+    rng = np.random.default_rng(1)
+    image, box, start = frame(0, rng)
+    bins = hue_saturation_bins(image)
+    target = target_of(bins, HS_BINS**2, start)
+    tracker = MeanShiftParticleFilter(start, particles=50, seed=4)
+    overlaps = []
+    for k in range(1, 13):
+        image, box, _ = frame(k, rng)
+        tracker.predict()
+        state = tracker.update([Feature(hue_saturation_bins(image), target)])
+        overlaps.append(overlap(state, box, (H, W)))
+    assert min(overlaps) > 0.5, np.round(overlaps, 2)
+    assert tracker.weights_.sum() == pytest.approx(1.0)
