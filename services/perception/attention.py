@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 
 from common.messages.perception import FaceEntry
 from common.messages.sensors import CameraInfo
+from services.perception.speakers import Geometry
 
 Vector = NDArray[np.float64]
 
@@ -81,14 +82,25 @@ def pan_towards(camera: CameraInfo, azimuth: float) -> float:
     return float((azimuth - heading + np.pi) % (2 * np.pi) - np.pi)
 
 
+#: Width of a face's skin, metres (the simulated people's: 0.13–0.16 m), for its distance
+#: when the depth is not known (as the seed's long-time memory uses a known face size).
+FACE_WIDTH = 0.15
+
+
 def percept_of(camera: CameraInfo, face: FaceEntry) -> Percept:
     """A face of ``camera``'s image (its box; its position, if any, in the camera's
-    optical frame) as the person memory reads it: direction and place in the world."""
-    _, direction = camera.ray(face.box.u + face.box.width / 2, face.box.v + face.box.height / 2)
-    position = None
+    optical frame) as the person memory reads it: direction and place in the world, the
+    place from the face's width when no depth came with it."""
+    origin, direction = camera.ray(
+        face.box.u + face.box.width / 2, face.box.v + face.box.height / 2
+    )
     if face.position is not None and camera.pose is not None:
         pose = camera.pose.to_matrix()
         position = pose[:3, :3] @ face.position.to_numpy() + pose[:3, 3]
+    else:
+        depth = camera.fx * FACE_WIDTH / max(face.box.width, 1.0)  # along the optical axis
+        _, axis = camera.ray(camera.cx, camera.cy)
+        position = origin + direction * depth / float(direction @ axis)
     return Percept(float(np.arctan2(direction[1], direction[0])), position)
 
 
@@ -116,6 +128,9 @@ class Settings:
         moving rather than standing.
     distance : float
         Metres assumed between robot and person when a face has no depth (seed: 1.1 m).
+    heads : (float, float)
+        Metres above the floor a face may be (a child's sitting to a tall adult's
+        standing): a skin-coloured patch of the floor or the table is no face.
     window : float
         Seconds the speed is measured over: a face cut by the image's edge shifts its
         centre by a few pixels a frame, a walk goes on.
@@ -128,6 +143,7 @@ class Settings:
     margin: float = np.radians(2.0)
     walking: float = 0.6
     distance: float = 1.1
+    heads: tuple[float, float] = (0.8, 2.2)
     window: float = 0.5
 
 
@@ -158,6 +174,7 @@ class Source:
     heard: float  # stamp of the last chunk it was heard in
     state: Validation = Validation.PENDING
     trials: int = 0  # frames in view without a face
+    face: float | None = None  # azimuth of the face last found in its direction
 
 
 def _trial(source: Source, settings: Settings) -> Validation:
@@ -184,7 +201,17 @@ class VoiceValidator:
     """Fig. 5: which sound sources are people speaking.
 
     :meth:`hear` follows the sources of each audio chunk; :meth:`see` moves each source's
-    validation on by what a camera frame shows in its direction.
+    validation on by what a camera frame shows in its direction.  A face placed in the
+    room is in a source's direction when a mouth there would sound from where the source
+    does: the localiser's azimuths assume a mouth 1.1 m away, and the face's place gives
+    the "more precise calculation" of seed lines 4386–4388 (a mouth 3 m away at 70°, 1.5 m
+    high, is heard 15° wider).
+
+    Parameters
+    ----------
+    settings : Settings
+    microphones : Geometry
+        The localiser's geometry.
 
     Attributes
     ----------
@@ -192,8 +219,11 @@ class VoiceValidator:
         The sources heard within the last ``persist`` seconds.
     """
 
-    def __init__(self, settings: Settings | None = None) -> None:
+    def __init__(
+        self, settings: Settings | None = None, microphones: Geometry | None = None
+    ) -> None:
         self.settings = settings or Settings()
+        self.microphones = microphones or Geometry()
         self.sources_: list[Source] = []
         self._ids = itertools.count(1)
 
@@ -211,14 +241,21 @@ class VoiceValidator:
             out.append(source)
         return out
 
-    def see(self, view: View, faces: Sequence[float]) -> None:
-        """Move every source on by one frame with ``faces`` (their azimuths) in ``view``."""
+    def see(self, view: View, faces: Sequence[Percept]) -> None:
+        """Move every source on by one frame with ``faces`` in ``view``."""
         s = self.settings
+        heard_from = [self._heard_from(f) for f in faces]
         for source in self.sources_:
+            near = [
+                (angle_between(a, source.azimuth), k)
+                for k, a in enumerate(heard_from)
+                if angle_between(a, source.azimuth) <= s.gate
+            ]
             if not view.holds(source.azimuth, s.margin):
                 look = Look.OUT_OF_VIEW
-            elif any(angle_between(f, source.azimuth) <= s.gate for f in faces):
+            elif near:
                 look = Look.FACE
+                source.face = faces[min(near)[1]].azimuth
             else:
                 look = Look.NO_FACE
             step = VOICE_TRANSITIONS[source.state, look]
@@ -226,6 +263,14 @@ class VoiceValidator:
 
     def trusted(self) -> list[Source]:
         return [src for src in self.sources_ if src.state is Validation.TRUSTED]
+
+    def _heard_from(self, face: Percept) -> float:
+        """The azimuth the localiser gives a mouth at the face's place (its own azimuth
+        when the place is unknown)."""
+        if face.position is None:
+            return face.azimuth
+        delay = self.microphones.delay_at(face.position)
+        return float(self.microphones.azimuth(delay))
 
 
 class HeadPolicy:
@@ -384,9 +429,10 @@ class PersonMemory:
         return self.persons_
 
     def _move(self, person: Person, stamp: float, percept: Percept) -> None:
-        """The person's new place, and their speed from where they were ``window``
-        seconds ago (Euclidean when both places have depth, else the arc at the assumed
-        distance)."""
+        """The person's new place, and their speed across the view from where they were
+        ``window`` seconds ago: the arc at their distance (the assumed one without a
+        place).  Across, not in depth: a distance read off a face's width jumps when the
+        image's edge or a hand changes the blob, and walking out of view is across it."""
         s = self.settings
         track = person.track
         track.append((stamp, percept))
@@ -394,10 +440,10 @@ class PersonMemory:
             track.popleft()
         then, before = track[0]
         if stamp - then >= s.window / 2:
-            if percept.position is not None and before.position is not None:
-                step = float(np.linalg.norm(percept.position - before.position))
-            else:
-                step = angle_between(percept.azimuth, before.azimuth) * s.distance
+            distance = (
+                s.distance if percept.position is None else float(np.hypot(*percept.position[:2]))
+            )
+            step = angle_between(percept.azimuth, before.azimuth) * distance
             person.speed = step / (stamp - then)
             person.moving = person.speed > s.walking
         person.azimuth, person.seen = percept.azimuth, stamp
@@ -418,9 +464,11 @@ class PersonAttention:
     policy : HeadPolicy
     """
 
-    def __init__(self, settings: Settings | None = None) -> None:
+    def __init__(
+        self, settings: Settings | None = None, microphones: Geometry | None = None
+    ) -> None:
         self.settings = settings or Settings()
-        self.validator = VoiceValidator(self.settings)
+        self.validator = VoiceValidator(self.settings, microphones)
         self.memory = PersonMemory(self.settings)
         self.policy = HeadPolicy(self.settings)
 
@@ -432,9 +480,12 @@ class PersonAttention:
         self, stamp: float, view: View, faces: Sequence[Percept], head_free: bool = True
     ) -> float | None:
         """Both machines on by one frame; the azimuth to turn the head to, if any (never
-        while the head is not free: another service is using it)."""
-        self.validator.see(view, [f.azimuth for f in faces])
-        voices = [source.azimuth for source in self.validator.trusted()]
+        while the head is not free: another service is using it).  Faces placed outside
+        the heights of heads are left out."""
+        low, high = self.settings.heads
+        faces = [f for f in faces if f.position is None or low <= f.position[2] <= high]
+        self.validator.see(view, faces)
+        voices = [src.face for src in self.validator.trusted() if src.face is not None]
         self.memory.update(stamp, view, faces, voices)
         return self.policy.look(stamp, self.validator.sources_, view) if head_free else None
 

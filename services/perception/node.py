@@ -82,7 +82,7 @@ class PerceptionNode:
         bus.subscribe(bus.key("scene_model", "event", "*"), SceneEvent, self.on_scene, stream=False)
         self.localizer = SpeakerLocalizer(microphones or Geometry())
         self.speakers = bus.publisher(bus.own("speakers"), stream=True)
-        self.attention = PersonAttention(attention)
+        self.attention = PersonAttention(attention, self.localizer.geometry)
         self.persons = bus.publisher(bus.own("persons"), stream=True)
         self.head = bus.publisher(bus.key("sensors", "camera", "command"), stream=False)
         #: Whether the head is ours to turn: not while the OAS attends to an object.

@@ -57,11 +57,17 @@ class Geometry:
         a = np.asarray(azimuth, dtype=float)
         mouth = np.stack(
             [self.distance * np.cos(a), self.distance * np.sin(a),
-             np.full_like(a, self.mouth_height - self.height)], axis=-1,
+             np.full_like(a, self.mouth_height)], axis=-1,
         )  # fmt: skip
+        return self.delay_at(mouth)
+
+    def delay_at(self, points: ArrayLike) -> Array:
+        """∆t of sources at ``points`` (..., 3), metres in the robot's frame (the
+        microphones' centre above its origin)."""
+        p = np.asarray(points, dtype=float) - np.array([0.0, 0.0, self.height])
         half = np.array([0.0, self.spacing / 2, 0.0])
-        left = np.linalg.norm(mouth - half, axis=-1)
-        right = np.linalg.norm(mouth + half, axis=-1)
+        left = np.linalg.norm(p - half, axis=-1)
+        right = np.linalg.norm(p + half, axis=-1)
         return (right - left) / SPEED_OF_SOUND
 
     @property

@@ -29,6 +29,7 @@ from services.perception.attention import (
     percept_of,
     view_of_camera,
 )
+from services.perception.speakers import Geometry
 from services.sensors.__main__ import load_scenario
 from services.sensors.core import World
 from tests.conftest import ROOT
@@ -64,7 +65,7 @@ def test_a_sound_with_a_face_in_its_direction_is_trusted_at_once():
     validator = VoiceValidator()
     (source,) = validator.hear(0.0, [np.radians(10.0)])
     assert source.state is Validation.PENDING
-    validator.see(view(0), [np.radians(12.0)])
+    validator.see(view(0), [face(12.0)])
     assert source.state is Validation.TRUSTED
     assert validator.trusted() == [source]
 
@@ -75,7 +76,7 @@ def test_a_sound_out_of_view_waits_until_it_comes_into_sight():
     for _ in range(100):  # far more frames than the trials: out of view, nothing is decided
         validator.see(view(0), [])
     assert source.state is Validation.PENDING
-    validator.see(view(60), [np.radians(69.0)])  # the head turned to it: a face
+    validator.see(view(60), [face(69.0)])  # the head turned to it: a face
     assert source.state is Validation.TRUSTED
 
 
@@ -88,12 +89,28 @@ def test_a_sound_without_a_face_within_the_trials_is_not_trusted_while_it_persis
         assert radio.state is Validation.CHECKING, k
     validator.see(view(0), [])
     assert radio.state is Validation.UNTRUSTED
-    validator.see(view(0), [np.radians(-15.0)])  # someone walks in front of the radio
+    validator.see(view(0), [face(-15.0)])  # someone walks in front of the radio
     assert radio.state is Validation.UNTRUSTED
     (same,) = validator.hear(1.5, [np.radians(-14.0)])  # it still plays
     assert same is radio
     (anew,) = validator.hear(1.5 + settings.persist + 0.1, [np.radians(-15.0)])  # after a silence
     assert anew is not radio and anew.state is Validation.PENDING
+
+
+def test_a_face_far_off_to_the_side_validates_the_voice_its_mouth_would_give():
+    # a mouth 3 m away at 70°, 1.5 m high: the localiser, assuming 1.1 m and 1.6 m, hears
+    # it about 15° wider
+    microphones = Geometry()
+    place = np.array([3.0 * np.cos(np.radians(70)), 3.0 * np.sin(np.radians(70)), 1.5])
+    heard = float(microphones.azimuth(microphones.delay_at(place)))
+    assert np.degrees(heard) - 70.0 > 12.0
+    validator = VoiceValidator(Settings(), microphones)
+    (source,) = validator.hear(0.0, [heard])
+    validator.see(view(70), [Percept(np.radians(70.0))])  # no place: compared as it is
+    assert source.state is Validation.CHECKING
+    validator.see(view(70), [Percept(np.radians(70.0), place)])
+    assert source.state is Validation.TRUSTED
+    assert source.face == pytest.approx(np.radians(70.0))
 
 
 def test_sources_are_followed_apart_by_direction():
@@ -102,7 +119,7 @@ def test_sources_are_followed_apart_by_direction():
     assert left.id != right.id
     again = validator.hear(0.1, [np.radians(-18.0), np.radians(21.0)])
     assert [s.id for s in again] == [right.id, left.id]
-    validator.see(view(0), [np.radians(19.0)])
+    validator.see(view(0), [face(19.0)])
     assert (left.state, right.state) == (Validation.TRUSTED, Validation.CHECKING)
 
 
@@ -169,7 +186,8 @@ def test_out_of_view_a_trusted_person_walking_away_is_forgotten():
     memory = PersonMemory()
     memory.update(0.0, view(0), [face(20.0, (2.0, 0.7, 1.6))], voices=[np.radians(20.0)])
     for k in range(1, 6):  # 1.2 m/s to the left, out of the view
-        memory.update(k * DT, view(0), [face(20.0 + k, (2.0 - 0.01 * k, 0.7 + 0.08 * k, 1.6))])
+        place = (2.0 - 0.01 * k, 0.7 + 0.08 * k, 1.6)
+        memory.update(k * DT, view(0), [face(np.degrees(np.arctan2(place[1], place[0])), place)])
     (dora,) = memory.persons_
     assert dora.trusted and dora.moving
     memory.update(6 * DT, view(0), [])  # at 26° she is out of view
@@ -253,3 +271,10 @@ def test_the_camera_says_where_it_looks_and_how_to_turn_it(world):
     camera = turned.pose.to_matrix()[:3, 3]
     assert np.linalg.norm(percept.position - camera) == pytest.approx(2.0)
     assert np.arctan2(*(percept.position - camera)[1::-1]) == pytest.approx(0.6, abs=1e-3)
+
+
+def test_a_face_at_the_height_of_the_floor_is_no_person():
+    attention = PersonAttention()
+    attention.see(0.0, view(0), [face(5.0, (2.0, 0.17, 0.24)), face(-5.0, (2.0, -0.17, 1.6))])
+    (person,) = attention.memory.persons_
+    assert np.degrees(person.azimuth) == pytest.approx(-5.0)
