@@ -17,6 +17,7 @@ from bench import (
     codec,
     dialog,
     fusion,
+    kernel,
     playback,
     pointing,
     scene_model,
@@ -26,8 +27,9 @@ from bench import (
 )
 from bench.report import machine
 
-MODULES = {m.__name__.rsplit(".", 1)[1]: m for m in (codec, bus, playback, supervisor, world,
-           scene_model, dialog, pointing, speakers, attention, fusion, activity)}  # fmt: skip
+MODULES = {m.__name__.rsplit(".", 1)[1]: m for m in (
+    codec, bus, playback, supervisor, world, scene_model, dialog, pointing, speakers, attention,
+    kernel, fusion, activity)}  # fmt: skip
 
 
 def main(names: list[str]) -> None:
