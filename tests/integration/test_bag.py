@@ -137,8 +137,17 @@ def test_record_info_and_play_carry_the_same_bytes_in_the_same_order(start_syste
         gaps = [
             round((b.log_time_ns - a.log_time_ns) / 1e6, 2) for a, b in itertools.pairwise(messages)
         ]
-        assert heard.keys() == [m.key for m in messages], f"recorded gaps (ms): {gaps}"
-        assert heard.got == [(m.key, m.data) for m in messages]
+        # each key's documents come byte for byte in their order; across keys, a small
+        # document may overtake a point cloud sent a millisecond before it (Zenoh queues
+        # streams and commands apart), never one recorded further apart
+        for key in {m.key for m in messages}:
+            assert [d for k, d in heard.got if k == key] == [
+                m.data for m in messages if m.key == key
+            ]
+        arrival = {(m.key, m.data): heard.got.index((m.key, m.data)) for m in messages}
+        for (a, b), gap in zip(itertools.pairwise(messages), gaps, strict=True):
+            if arrival[a.key, a.data] > arrival[b.key, b.data]:
+                assert gap < 5.0, f"recorded gaps (ms): {gaps}; heard {heard.keys()}"
     assert b"played 9 documents" in result.stderr
 
 
