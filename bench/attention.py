@@ -36,6 +36,7 @@ from common.messages.sensors import AudioChunk, CameraCommand, CameraInfo, Image
 from services.perception.attention import (
     Anchor,
     PersonAttention,
+    Settings,
     Validation,
     angle_between,
     pan_towards,
@@ -49,7 +50,8 @@ from services.sensors.scenario import parse_scenario
 
 CAMERA_RATE = 15.0
 AUDIO_CHUNK = 0.1
-GATE = np.radians(10.0)
+#: How near the truth a person or a voice must be to be the one scored: the memory's gate.
+GATE = Settings().gate
 #: Not skin_dark: the face finder's intensity band (from 0.3) misses it, and these
 #: experiments are of the memory (see bench/NOTES.md).
 SKINS = ("skin_light", "skin_medium")
@@ -64,7 +66,6 @@ class Snapshot:
     """What the attention knows after one camera frame."""
 
     t: float
-    pan: float  # the view's azimuth
     persons: list[tuple[int, Anchor, float, bool]]  # id, state, azimuth, trusted
     trusted: list[float]  # azimuths of the trusted sources
 
@@ -82,7 +83,8 @@ class Trial:
 def run_trial(trial: Trial) -> list[Snapshot]:
     """The closed loop of world and person attention, one snapshot per camera frame."""
     world = World(parse_scenario(trial.scenario, trial.scenario["name"]))
-    perception, localizer, attention = Perception(), SpeakerLocalizer(), PersonAttention()
+    perception, localizer = Perception(), SpeakerLocalizer()
+    attention = PersonAttention(microphones=localizer.geometry)
     turns = sorted(trial.turns)
     camera: CameraInfo | None = None
     snapshots = []
@@ -112,7 +114,6 @@ def run_trial(trial: Trial) -> list[Snapshot]:
         snapshots.append(
             Snapshot(
                 t,
-                view.azimuth,
                 [(p.id, p.state, p.azimuth, p.trusted) for p in attention.memory.persons_],
                 [s.azimuth for s in attention.validator.sources_ if s.state is Validation.TRUSTED],
             )

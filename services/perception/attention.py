@@ -44,9 +44,21 @@ from services.perception.speakers import Geometry
 Vector = NDArray[np.float64]
 
 
+def wrap(angle: float) -> float:
+    """``angle`` in [−π, π)."""
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
 def angle_between(a: float, b: float) -> float:
     """|a − b| on the circle, radians in [0, π]."""
-    return float(abs((a - b + np.pi) % (2 * np.pi) - np.pi))
+    return abs(wrap(a - b))
+
+
+def _nearest(azimuth: float, candidates: Sequence[float], gate: float) -> int | None:
+    """Index of the candidate nearest ``azimuth`` within ``gate``, if any."""
+    distances = [angle_between(c, azimuth) for c in candidates]
+    best = int(np.argmin(distances)) if distances else None
+    return best if best is not None and distances[best] <= gate else None
 
 
 @dataclass(frozen=True)
@@ -79,7 +91,7 @@ def pan_towards(camera: CameraInfo, azimuth: float) -> float:
     """The head's pan that looks towards world ``azimuth``: the view's azimuth less the
     base's heading (``camera.pan`` is the head's pan now)."""
     heading = view_of_camera(camera).azimuth - (camera.pan or 0.0)
-    return float((azimuth - heading + np.pi) % (2 * np.pi) - np.pi)
+    return wrap(azimuth - heading)
 
 
 #: Width of a face's skin, metres (the simulated people's: 0.13–0.16 m), for its distance
@@ -246,16 +258,12 @@ class VoiceValidator:
         s = self.settings
         heard_from = [self._heard_from(f) for f in faces]
         for source in self.sources_:
-            near = [
-                (angle_between(a, source.azimuth), k)
-                for k, a in enumerate(heard_from)
-                if angle_between(a, source.azimuth) <= s.gate
-            ]
+            near = _nearest(source.azimuth, heard_from, s.gate)
             if not view.holds(source.azimuth, s.margin):
                 look = Look.OUT_OF_VIEW
-            elif near:
+            elif near is not None:
                 look = Look.FACE
-                source.face = faces[min(near)[1]].azimuth
+                source.face = faces[near].azimuth
             else:
                 look = Look.NO_FACE
             step = VOICE_TRANSITIONS[source.state, look]
@@ -412,7 +420,7 @@ class PersonMemory:
                 self._move(person, stamp, face)
             detected.add(person.id)
         for person in self.persons_:
-            if any(angle_between(v, person.azimuth) <= s.gate for v in voices):
+            if _nearest(person.azimuth, voices, s.gate) is not None:
                 person.trusted = True
             if person.id in detected:
                 sight = Sight.DETECTED
@@ -449,9 +457,6 @@ class PersonMemory:
         person.azimuth, person.seen = percept.azimuth, stamp
         if percept.position is not None:
             person.position = percept.position
-
-
-Known = TypeVar("Known", Source, Person)
 
 
 class PersonAttention:
@@ -491,12 +496,12 @@ class PersonAttention:
 
     def person_at(self, azimuth: float) -> Person | None:
         """The known person nearest ``azimuth`` within the gate."""
-        near = [
-            (angle_between(p.azimuth, azimuth), p.id, p)
-            for p in self.memory.persons_
-            if angle_between(p.azimuth, azimuth) <= self.settings.gate
-        ]
-        return min(near)[2] if near else None
+        persons = self.memory.persons_
+        near = _nearest(azimuth, [p.azimuth for p in persons], self.settings.gate)
+        return None if near is None else persons[near]
+
+
+Known = TypeVar("Known", Source, Person)
 
 
 def _assign(

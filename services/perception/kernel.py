@@ -111,6 +111,9 @@ class Criteria:
     min_size: float = 1.5
 
 
+DEFAULT = Criteria()
+
+
 @dataclass(frozen=True)
 class SearchResult:
     """Where a search ended: the state, its log-likelihood, and how it got there."""
@@ -171,36 +174,40 @@ def _window(shape: tuple[int, ...], theta: Array, V: Array, criteria: Criteria) 
     )  # fmt: skip
 
 
-def histogram(bins: Bins, count: int, s: Array, criteria: Criteria = Criteria()) -> Array:
+def histogram(bins: Bins, count: int, s: Array, criteria: Criteria = DEFAULT) -> Array:
     """r(I, s) of eq. 4: the kernel-weighted count of each bin in the ellipse of ``s``."""
     theta, V = moments_of(s)
     window = _window(bins.shape, theta, V, criteria)
-    return _histogram(bins, count, window)
+    return _looks(bins, count, window)[1]
 
 
-def _histogram(bins: Bins, count: int, window: _Window) -> Array:
+def _looks(bins: Bins, count: int, window: _Window) -> tuple[Bins, Array]:
+    """The bin of each pixel of the window, and the window's histogram (eq. 4)."""
     values = bins[window.rows, window.columns]
     counts = np.bincount(values, weights=window.kernel, minlength=count).astype(np.float64)
-    return window.scale * counts
+    return values, window.scale * counts
 
 
-def log_likelihood(features: Sequence[Feature], s: Array, criteria: Criteria = Criteria()) -> float:
+def log_likelihood(features: Sequence[Feature], s: Array, criteria: Criteria = DEFAULT) -> float:
     """log L(s): the Bhattacharyya terms Σ √r_m √o_m / σ² of every feature (eqs. 5–6)."""
     theta, V = moments_of(s)
     window = _window(features[0].bins.shape, theta, V, criteria)
-    return _log_likelihood(features, window)
+    return _log_likelihood(features, _all_looks(features, window))
 
 
-def _log_likelihood(features: Sequence[Feature], window: _Window) -> float:
-    total = 0.0
-    for f in features:
-        r = _histogram(f.bins, f.count, window)
-        total += float(np.sum(np.sqrt(r * f.target))) / f.sigma**2
-    return total
+def _all_looks(features: Sequence[Feature], window: _Window) -> list[tuple[Bins, Array]]:
+    return [_looks(f.bins, f.count, window) for f in features]
+
+
+def _log_likelihood(features: Sequence[Feature], looks: Sequence[tuple[Bins, Array]]) -> float:
+    return sum(
+        float(np.sum(np.sqrt(r * f.target))) / f.sigma**2
+        for f, (_, r) in zip(features, looks, strict=True)
+    )
 
 
 def extended_mean_shift(
-    features: Sequence[Feature], start: Array, criteria: Criteria = Criteria()
+    features: Sequence[Feature], start: Array, criteria: Criteria = DEFAULT
 ) -> SearchResult:
     """The mode of the likelihood nearest ``start``: position and shape (seed §4.3).
 
@@ -215,15 +222,15 @@ def extended_mean_shift(
     beta = 1.0 / (1.0 - criteria.gamma)
     shape = features[0].bins.shape
     window = _window(shape, theta, V, criteria)
-    current = _log_likelihood(features, window)
+    looks = _all_looks(features, window)  # each window's histograms, made once
+    current = _log_likelihood(features, looks)
     for iteration in range(1, criteria.max_iterations + 1):
         if len(window.kernel) == 0:
             return SearchResult(s, current, iteration - 1, False)
         weight = np.zeros(len(window.kernel))
-        for f in features:  # eq. 12, summed over the independent features
-            r = _histogram(f.bins, f.count, window)
+        for f, (values, r) in zip(features, looks, strict=True):  # eq. 12, over the features
             ratio = np.divide(f.target, r, out=np.zeros_like(r), where=r > 0)
-            weight += np.sqrt(ratio)[f.bins[window.rows, window.columns]] / f.sigma**2
+            weight += np.sqrt(ratio)[values] / f.sigma**2
         q = weight * window.kernel
         if q.sum() <= 0:
             return SearchResult(s, current, iteration - 1, False)
@@ -234,16 +241,19 @@ def extended_mean_shift(
         new_V = _bounded(new_V, criteria.min_size)
         step = state_of(new_theta, new_V)
         new_window = _window(shape, new_theta, new_V, criteria)
-        new = _log_likelihood(features, new_window)
+        new_looks = _all_looks(features, new_window)
+        new = _log_likelihood(features, new_looks)
         halvings = 0
         while criteria.line_search and new < current and halvings < 5:
             step = (s + step) / 2  # halfway back along the step
             new_theta, new_V = moments_of(step)
             new_window = _window(shape, new_theta, new_V, criteria)
-            new = _log_likelihood(features, new_window)
+            new_looks = _all_looks(features, new_window)
+            new = _log_likelihood(features, new_looks)
             halvings += 1
         moved = _outline_shift(theta, V, new_theta, new_V)
-        s, theta, V, window, current = step, new_theta, new_V, new_window, new
+        s, theta, V, current = step, new_theta, new_V, new
+        window, looks = new_window, new_looks
         if moved <= criteria.tolerance:
             return SearchResult(s, current, iteration, True)
     return SearchResult(s, current, criteria.max_iterations, False)
@@ -264,7 +274,7 @@ def _outline_shift(theta0: Array, V0: Array, theta1: Array, V1: Array) -> float:
     return float(np.max(np.linalg.norm(a - b, axis=0)))
 
 
-def target_of(bins: Bins, count: int, s: Array, criteria: Criteria = Criteria()) -> Array:
+def target_of(bins: Bins, count: int, s: Array, criteria: Criteria = DEFAULT) -> Array:
     """The target histogram o of the ellipse ``s`` on a first frame, summing to one."""
     r = histogram(bins, count, s, criteria)
     total = r.sum()

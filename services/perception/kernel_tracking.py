@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from common.messages.geometry import Box2
 from services.perception.kernel import (
+    DEFAULT,
     Array,
     Criteria,
     Feature,
@@ -38,7 +39,6 @@ from services.perception.kernel import (
 #: Standard deviations of the random walk per frame: position (pixels), then scale_x,
 #: scale_y and skew (pixels of the Cholesky factor).
 MOTION = np.array([4.0, 4.0, 0.6, 0.6, 0.4])
-DEFAULT = Criteria()
 #: Steps of the second differences that measure the likelihood's curvature.
 CURVATURE_STEPS = np.array([1.0, 1.0, 0.5, 0.5, 0.5])
 
@@ -92,8 +92,7 @@ class KalmanTracker:
 
     def __init__(self, start: Array, Q: Array | None = None, criteria: Criteria = DEFAULT) -> None:
         self.x = np.asarray(start, dtype=float).copy()
-        noise = MOTION if Q is None else np.asarray(Q, dtype=float)
-        self.Q = np.diag(noise**2) if noise.ndim == 1 else noise
+        self.Q = _motion(Q)
         self.P = self.Q.copy()
         self.criteria = criteria
         self.last_: Laplace | None = None
@@ -105,11 +104,23 @@ class KalmanTracker:
     def update(self, features: Sequence[Feature]) -> Array:
         """Eqs. 20–22 with the Laplace approximation searched from the predicted mean."""
         seen = laplace(features, self.x, self.criteria)
-        gain = self.P @ np.linalg.inv(self.P + seen.covariance)
-        self.x = self.x + gain @ (seen.mode - self.x)
-        self.P = (np.eye(len(self.x)) - gain) @ self.P
+        self.x, self.P, _ = _kalman(self.x, self.P, seen)
         self.last_ = seen
         return self.x
+
+
+def _motion(Q: Array | None) -> Array:
+    """The random walk's covariance: Q itself, or from standard deviations (:data:`MOTION`)."""
+    noise = MOTION if Q is None else np.asarray(Q, dtype=float)
+    return np.diag(noise**2) if noise.ndim == 1 else noise
+
+
+def _kalman(mean: Array, P: Array, seen: Laplace) -> tuple[Array, Array, Array]:
+    """Eqs. 20–22 with C = I: the updated mean and covariance, and the innovation's
+    covariance P + R."""
+    S = P + seen.covariance
+    gain = P @ np.linalg.inv(S)
+    return mean + gain @ (seen.mode - mean), (np.eye(len(mean)) - gain) @ P, S
 
 
 def overlap(state: Array, box: Box2, shape: tuple[int, int]) -> float:
@@ -172,8 +183,7 @@ class MixtureKalmanTracker:
             raise ValueError(
                 f"modes must be at least 1 and alpha in [0, 1], found {modes}, {alpha}"
             )
-        noise = MOTION if Q is None else np.asarray(Q, dtype=float)
-        self.Q = np.diag(noise**2) if noise.ndim == 1 else noise
+        self.Q = _motion(Q)
         self.modes, self.alpha, self.criteria = modes, alpha, criteria
         self.rng = np.random.default_rng(seed)
         self.x = np.asarray(start, dtype=float).copy()
@@ -191,11 +201,8 @@ class MixtureKalmanTracker:
         updated = []
         for c in self.components_:
             for m, r in zip(found, rho, strict=True):
-                S = c.covariance + m.covariance
-                gain = c.covariance @ np.linalg.inv(S)
-                mean = c.mean + gain @ (m.mode - c.mean)
-                covariance = (np.eye(len(mean)) - gain) @ c.covariance
-                weight = c.weight * r * _gaussian(m.mode, c.mean, S)
+                mean, covariance, S = _kalman(c.mean, c.covariance, m)
+                weight = c.weight * r * _gaussian(m.mode, c.mean, S)  # π_ij
                 updated.append(Component(weight, mean, covariance))
         weights = np.array([c.weight for c in updated])
         if not np.any(weights > 0):  # every mode far from every component: trust the modes
@@ -297,8 +304,7 @@ class BootstrapParticleFilter:
     ) -> None:
         if particles < 1:
             raise ValueError(f"particles must be at least 1, found {particles}")
-        noise = MOTION if Q is None else np.asarray(Q, dtype=float)
-        self.Q = np.diag(noise**2) if noise.ndim == 1 else noise
+        self.Q = _motion(Q)
         self.criteria = criteria
         self.rng = np.random.default_rng(seed)
         self.particles_ = np.tile(np.asarray(start, dtype=float), (particles, 1))
@@ -365,17 +371,21 @@ class MeanShiftParticleFilter(BootstrapParticleFilter):
         found = self._modes(features)
         rho = _mode_weights(found)
         Q_inv = np.linalg.inv(self.Q)
+        # per mode: the covariance of its product with the random walk, and the
+        # innovation's covariance; they do not depend on the particle
+        products = []
+        for m in found:
+            R_inv = np.linalg.inv(m.covariance)
+            products.append((R_inv, np.linalg.inv(Q_inv + R_inv), self.Q + m.covariance))
         n = len(self._previous)
         moved = np.empty_like(self._previous)
         proposal = np.empty(n)
         for i, before in enumerate(self._previous):
             # each mode's product with the random walk from this particle: a Gaussian
-            parts = []
-            for m, r in zip(found, rho, strict=True):
-                R_inv = np.linalg.inv(m.covariance)
-                P = np.linalg.inv(Q_inv + R_inv)
-                mean = P @ (Q_inv @ before + R_inv @ m.mode)
-                parts.append((r * _gaussian(m.mode, before, self.Q + m.covariance), mean, P))
+            parts = [
+                (r * _gaussian(m.mode, before, S), P @ (Q_inv @ before + R_inv @ m.mode), P)
+                for m, r, (R_inv, P, S) in zip(found, rho, products, strict=True)
+            ]
             share = np.array([w for w, _, _ in parts])
             share = (1 - self.defensive) * share / share.sum() if share.sum() > 0 else share * 0
             choices = [*parts, (0.0, before, self.Q)]

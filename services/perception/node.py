@@ -202,7 +202,10 @@ class PerceptionNode:
         followed = self.attention.hear(chunk.stamp, [s.azimuth for s in sources])
         speakers = []
         for source, validation in zip(sources, followed, strict=True):
-            person = self.attention.person_at(source.azimuth)
+            # the person whose face validated it (the source's own azimuth assumes a
+            # mouth 1.1 m away), else whoever is in its direction
+            at = source.azimuth if validation.face is None else validation.face
+            person = self.attention.person_at(at)
             speakers.append(
                 Speaker(
                     azimuth=round(source.azimuth, 4),

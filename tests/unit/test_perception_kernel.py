@@ -75,7 +75,7 @@ def test_hue_saturation_bins_are_the_seeds_8_by_8():
     bins = hue_saturation_bins(colours)
     assert bins.shape == (1, 4) and bins.max() < COUNT
     assert bins[0, 0] == 0 * 8 + 7  # red: hue 0, full saturation
-    assert bins[0, 2] == bins[0, 2] // 8 * 8  # grey: no saturation
+    assert bins[0, 2] % 8 == 0  # grey: no saturation
     assert len(set(bins[0].tolist())) == 4
 
 
