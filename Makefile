@@ -29,6 +29,8 @@ $(STAMP): pyproject.toml $(VENV)/.system-deps
 	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[dev]'
+	@# compile the Numba kernels into their caches now, not in a service's first start
+	$(PY) -c 'import services.fusion.kernels as f, services.perception.kernel as p; f.warm_up(); p.warm_up()'
 	@touch $@
 
 up: $(STAMP)

@@ -1,15 +1,17 @@
 """Kernel-based person tracking: the seed's Table 1 protocol and its Table 2 costs.
 
-The sequences are the tracking set of the simulated world (``tracking_set``: clutter, an
-occluding passer-by, a change of light, sudden motion, two people crossing, a close
-head; 8 s each at 15 Hz, the camera still).  Each scheme starts from the first frame's
-ground truth of the walker (the ellipse of the person's pixels; its appearance from that
-frame) and is scored per frame by the overlap of its ellipse with the truth's box
-(eq. 31), as the seed does: the mean, and the share of frames above 0.2, 0.3 and 0.4.
-Three conditions: the 8 × 8 hue–saturation histogram alone; with the foreground feature
-(the background being the empty room rendered at the same instant, a perfect background
-model, and foreground where a pixel differs from it by more than 40 in a channel); and
-with a 20-pixel white stripe down the middle of every image as well.
+The sequences are the tracking set of the simulated world (``tracking_set``: clutter,
+occluding passers-by, changes of light, sudden motion, two people crossing, a close
+head; 16 s each at 15 Hz, each played by two people, the camera still). As in the seed
+(§6.2), every person is tracked from the frame he appears in, started from that frame's
+ground truth (the ellipse of his pixels, his looks from that frame), until he leaves the
+field of view (his box touches the image's side); one who comes back is tracked anew.
+Every frame is scored by the overlap of the ellipse with the truth's box (eq. 31): the
+mean, and the share of frames above 0.2, 0.3 and 0.4. Three conditions: the 8 × 8
+hue–saturation histogram alone; with the foreground feature (the background being the
+empty room rendered at the same instant, a perfect background model, and foreground
+where a pixel differs from it by more than 40 in a channel); and with a 20-pixel white
+stripe down the middle of every image as well.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -58,6 +61,11 @@ SCHEMES: dict[str, Callable[[np.ndarray], Tracker]] = {
     "Bootstrap particle filter (100)": lambda s: BootstrapParticleFilter(s, 100, seed=1),
     "Particle filter with proposal (100)": lambda s: MeanShiftParticleFilter(s, 100, seed=1),
 }
+#: The particle filters again with 200 particles: the issue's speed targets, timed only.
+TIMED_ONLY: dict[str, Callable[[np.ndarray], Tracker]] = {
+    "Bootstrap particle filter (200)": lambda s: BootstrapParticleFilter(s, 200, seed=1),
+    "Particle filter with proposal (200)": lambda s: MeanShiftParticleFilter(s, 200, seed=1),
+}
 CONDITIONS = ("colour", "colour + foreground", "colour + foreground, occluding stripe")
 #: The seed's Table 1: per condition and scheme, the mean overlap and the shares > 0.2/0.3/0.4.
 SEED = {
@@ -74,11 +82,14 @@ SEED = {
 SEED_COST = [(1.0, 1.0), (12.5 / 2.5, 7.2 / 2.1), (16.7 / 2.5, 8.9 / 2.1), (29.2 / 2.5, 15.5 / 2.1)]
 
 
-def _frames(
-    scenario: dict[str, Any], name: str
-) -> list[tuple[np.ndarray, np.ndarray, Box2 | None, Any]]:
-    """Each frame's image, the empty room's image at the same instant, and the walker's
-    truth: his box and ellipse (None where he is not seen)."""
+#: The fewest frames an appearance must last to be tracked (1 s).
+SHORTEST = 15
+
+Truth = dict[int, tuple[Box2, Any]]  # a person's id: his box and his pixels' ellipse
+
+
+def _frames(scenario: dict[str, Any], name: str) -> list[tuple[np.ndarray, np.ndarray, Truth]]:
+    """Each frame's image, the empty room's image at the same instant, and the people seen."""
     world = World(parse_scenario(scenario, name))
     empty = World(parse_scenario(scenario | {"people": []}, name))
     out = []
@@ -88,9 +99,31 @@ def _frames(
         image, empty_image, tracks = seen["camera"], background["camera"], seen["truth/tracks"]
         assert isinstance(image, Image) and isinstance(empty_image, Image)
         assert isinstance(tracks, Track2D)
-        walker = next((tr for tr in tracks.tracks if tr.id == 10 and tr.label == "person"), None)
-        truth = (walker.box, walker.ellipse) if walker else (None, None)
-        out.append((image.pixels.to_numpy(), empty_image.pixels.to_numpy(), *truth))
+        people = {tr.id: (tr.box, tr.ellipse) for tr in tracks.tracks if tr.label == "person"}
+        out.append((image.pixels.to_numpy(), empty_image.pixels.to_numpy(), people))
+    return out
+
+
+def appearances(frames: list[tuple[np.ndarray, np.ndarray, Truth]]) -> list[tuple[int, int, int]]:
+    """(person, first, last frame) of each stay in the field of view of at least
+    :data:`SHORTEST` frames: his box off the image's sides."""
+    width = frames[0][0].shape[1]
+    inside = [
+        {i for i, (box, _) in people.items() if box.u > 0 and box.u + box.width < width}
+        for _, _, people in frames
+    ]
+    out = []
+    for person in sorted(set().union(*inside)):
+        k = 0
+        while k < len(frames):
+            if person not in inside[k]:
+                k += 1
+                continue
+            first = k
+            while k < len(frames) and person in inside[k]:
+                k += 1
+            if k - first >= SHORTEST:
+                out.append((person, first, k - 1))
     return out
 
 
@@ -106,36 +139,63 @@ def _features(image: np.ndarray, background: np.ndarray, condition: str) -> list
     return bins
 
 
-def _track(frames: list[Any], scheme: str, condition: str) -> tuple[list[float], float, int]:
-    """One scheme in one condition from the walker's first truth: the overlaps of the
-    frames he is seen in, the seconds spent and the frames tracked."""
-    first = next(i for i, f in enumerate(frames) if f[3] is not None)
-    image, background, _, ellipse = frames[first]
+def _track(
+    frames: list[Any], stay: tuple[int, int, int], scheme: str, condition: str
+) -> tuple[list[float], float]:
+    """One scheme in one condition over one stay: the overlap in each frame after the
+    first, and the seconds the tracker spent."""
+    person, first, last = stay
+    image, background, people = frames[first]
+    ellipse = people[person][1]
     # the truth's ellipse is the seed's state already (eq. 2)
     start = np.array([ellipse.u, ellipse.v, ellipse.scale_x, ellipse.scale_y, ellipse.skew])
     counts = [HS_BINS**2, 2]
     targets = [target_of(b, counts[i], start)
                for i, b in enumerate(_features(image, background, condition))]  # fmt: skip
-    tracker = SCHEMES[scheme](start)
-    overlaps, spent = [], 0.0
-    for image, background, box, _ in frames[first + 1 :]:
-        began = time.perf_counter()
-        features = [Feature(b, o) for b, o in zip(_features(image, background, condition),
-                                                   targets, strict=True)]  # fmt: skip
+    observed = [
+        [Feature(b, o) for b, o in zip(_features(image, background, condition), targets,
+                                       strict=True)]
+        for image, background, _ in frames[first + 1 : last + 1]
+    ]  # fmt: skip
+    tracker = (SCHEMES | TIMED_ONLY)[scheme](start)
+    states, began = [], time.perf_counter()  # the tracker's time alone, not the features'
+    for features in observed:
         tracker.predict()
-        state = tracker.update(features)
-        spent += time.perf_counter() - began
-        if box is not None:
-            overlaps.append(overlap(state, box, image.shape[:2]))
-    return overlaps, spent, len(frames) - first - 1
+        states.append(tracker.update(features))
+    spent = time.perf_counter() - began
+    overlaps = [
+        overlap(state, people[person][0], image.shape[:2])
+        for state, (image, _, people) in zip(states, frames[first + 1 : last + 1], strict=True)
+    ]
+    return overlaps, spent
 
 
-def _sequence(name: str) -> dict[tuple[str, str], tuple[list[float], float, int]]:
-    """Every scheme in every condition on one sequence, rendered once."""
+@dataclass
+class Runs:
+    """One sequence's results: per (scheme, condition), the overlaps of every frame of its
+    stays and the seconds the tracker spent; and how many stays there were."""
+
+    overlaps: dict[tuple[str, str], list[float]] = field(default_factory=dict)
+    seconds: dict[tuple[str, str], float] = field(default_factory=dict)
+    stays: int = 0
+
+
+def _sequence(name: str) -> Runs:
+    """Every scheme in every condition over the stays of one sequence, rendered once."""
     case = next(s for s in tracking_set() if s.name == name)
     frames = _frames(case.scenario, case.name)
-    return {(scheme, condition): _track(frames, scheme, condition)
-            for scheme in SCHEMES for condition in CONDITIONS}  # fmt: skip
+    stays = appearances(frames)
+    person, first, _ = stays[0]
+    for scheme in SCHEMES | TIMED_ONLY:  # compiles (or loads) the kernels before the timing
+        _track(frames, (person, first, first + 2), scheme, CONDITIONS[1])
+    out = Runs(stays=len(stays))
+    timed = [(scheme, condition) for scheme in SCHEMES for condition in CONDITIONS]
+    for scheme, condition in timed + [(scheme, CONDITIONS[1]) for scheme in TIMED_ONLY]:
+        runs = [_track(frames, stay, scheme, condition) for stay in stays]
+        if scheme in SCHEMES:
+            out.overlaps[scheme, condition] = [o for overlaps, _ in runs for o in overlaps]
+        out.seconds[scheme, condition] = sum(t for _, t in runs)
+    return out
 
 
 def run() -> str:
@@ -148,7 +208,7 @@ def run() -> str:
         for j, label in enumerate(("average", "overlap > 0.2", "overlap > 0.3", "overlap > 0.4")):
             cells = [condition if j == 0 else "", label]
             for k, scheme in enumerate(SCHEMES):
-                overlaps = np.concatenate([r[scheme, condition][0] for r in results])
+                overlaps = np.concatenate([r.overlaps[scheme, condition] for r in results])
                 ours = (float(np.mean(overlaps)) if j == 0
                         else 100.0 * float(np.mean(overlaps > (0.1 + 0.1 * j))))  # fmt: skip
                 seed = SEED[condition][k][j]
@@ -156,26 +216,28 @@ def run() -> str:
                     f"{ours:.2f} ({seed:.2f})" if j == 0 else f"{ours:.1f} % ({seed:.1f} %)"
                 )
             rows.append(cells)
-    frames = sum(r[next(iter(SCHEMES)), CONDITIONS[0]][2] for r in results)
+    frames = sum(len(r.overlaps[next(iter(SCHEMES)), CONDITIONS[0]]) for r in results)
+    stays = sum(r.stays for r in results)
     out.append(table(
         f"Table 1: relative overlap with the truth's box, ours (the seed's), {frames} frames "
-        f"of {len(names)} sequences",
+        f"of {stays} stays in {len(names)} sequences",
         ["Histogram, occlusion", "", *SCHEMES], rows,
     ))  # fmt: skip
     per_frame = {
-        scheme: sum(r[scheme, CONDITIONS[1]][1] for r in results)
-        / sum(r[scheme, CONDITIONS[1]][2] for r in results)
-        for scheme in SCHEMES
+        scheme: sum(r.seconds[scheme, CONDITIONS[1]] for r in results) / frames
+        for scheme in SCHEMES | TIMED_ONLY
     }
     base = per_frame["Kalman filter"]
+    seed_costs = [f"{t:.1f}× / {m:.1f}×" for t, m in SEED_COST] + ["", ""]
     cost_rows = [
-        [scheme, f"{1e3 * t:.1f} ms", f"{1 / t:.0f}", f"{t / base:.1f}×",
-         f"{SEED_COST[k][0]:.1f}× / {SEED_COST[k][1]:.1f}×"]
-        for k, (scheme, t) in enumerate(per_frame.items())
-    ]  # fmt: skip
+        [scheme, f"{1e3 * t:.2f} ms", f"{1 / t:.0f}", f"{t / base:.1f}×", seed_cost]
+        for (scheme, t), seed_cost in zip(per_frame.items(), seed_costs, strict=True)
+    ]
     out.append(table(
-        "Table 2: cost per 320×240 frame, colour + foreground, one core (the seed's relative "
-        "cost: theoretical / measured with 64 bins, to its extended mean-shift Kalman filter)",
+        "Table 2: the tracker's cost per 320×240 frame, colour + foreground, one core each "
+        "for two sequences at once (the seed's relative cost: theoretical / measured with "
+        "64 bins, to its extended mean-shift Kalman filter); targets: the Kalman filter "
+        "≥ 500 frames per second, particle filters with 200 particles ≥ 200",
         ["Scheme", "per frame", "frames per second", "relative to the Kalman filter", "seed"],
         cost_rows,
     ))  # fmt: skip

@@ -14,15 +14,23 @@ the shape at once (eqs. 14–17): every pixel is weighted by how much its bin is
 (eq. 12), and the new ellipse is the weighted mean and (widened by β = 1/(1 − γ))
 covariance of the pixels under the kernel.  It follows Open3D's registration functions:
 criteria in, a result out.
+
+The loops over a region's pixels are compiled (Numba), the whole search with them: a
+frame's few hundred histograms cost in arithmetic, not in calls.  A region of more
+pixels than ``Criteria.max_samples`` is sampled on a regular grid, each sample standing
+for the pixels of its cell, so that the cost per histogram stays bounded as a person
+comes near.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
@@ -101,6 +109,8 @@ class Criteria:
         Halve a step that lowers the likelihood (seed §4.3, step 3).
     min_size : float
         Pixels: the least standard deviation along either axis.
+    max_samples : int
+        The most pixels a histogram visits; a larger region is sampled on a grid.
     """
 
     max_iterations: int = 60
@@ -109,6 +119,7 @@ class Criteria:
     cut: float = 2.5
     line_search: bool = False
     min_size: float = 1.5
+    max_samples: int = 1000
 
 
 DEFAULT = Criteria()
@@ -132,78 +143,256 @@ class SearchResult:
         return moments_of(self.state)[1]
 
 
-@dataclass(frozen=True)
-class _Window:
-    """The pixels of an ellipse's 2.5σ region and their kernel weights N(x; θ, V)."""
-
-    x: Array  # (n, 2) pixel coordinates (u, v)
-    rows: NDArray[np.intp]
-    columns: NDArray[np.intp]
-    kernel: Array  # (n,)
-    scale: float  # |V|^(γ/2)
+# The compiled part.  A state is passed as its five numbers, the features as a tuple of
+# bin images, their targets as the rows of one matrix (zero-padded to the most bins) and
+# their 1/σ² as a vector.
 
 
-def _window(shape: tuple[int, ...], theta: Array, V: Array, criteria: Criteria) -> _Window:
-    """The pixels within ``cut`` standard deviations of θ along each of V's principal axes:
-    with that cut the kernel's covariance is shrunk as a one-dimensional Gaussian's cut
-    at 2.5σ (by 0.91), which the prefactor's γ ≈ 0.1 makes up for (eq. 17's fixed point)."""
-    height, width = shape[:2]
-    values, axes = np.linalg.eigh(V)
-    extent = criteria.cut * np.abs(axes) @ np.sqrt(values)  # half the box around the region
-    u0, u1 = (
-        int(max(np.floor(theta[0] - extent[0]), 0)),
-        int(min(np.ceil(theta[0] + extent[0]), width - 1)),
-    )
-    v0, v1 = (
-        int(max(np.floor(theta[1] - extent[1]), 0)),
-        int(min(np.ceil(theta[1] + extent[1]), height - 1)),
-    )
-    if u1 < u0 or v1 < v0:
-        empty = np.zeros(0)
-        return _Window(np.zeros((0, 2)), empty.astype(np.intp), empty.astype(np.intp), empty, 1.0)
-    rows, columns = np.mgrid[v0 : v1 + 1, u0 : u1 + 1]
-    x = np.stack([columns.ravel(), rows.ravel()], axis=1).astype(float)
-    whitened = ((x - theta) @ axes) / np.sqrt(values)
-    inside = np.all(np.abs(whitened) <= criteria.cut, axis=1)
-    determinant = float(np.prod(values))
-    mahalanobis = np.sum(whitened[inside] ** 2, axis=1)
-    kernel = np.exp(-0.5 * mahalanobis) / (2 * np.pi * np.sqrt(determinant))
-    return _Window(
-        x[inside], rows.ravel()[inside], columns.ravel()[inside], kernel,
-        determinant ** (criteria.gamma / 2),
-    )  # fmt: skip
+@njit(cache=True)
+def _moments(s: Array) -> tuple[float, float, float, float, float]:
+    """θ and V = Uᵀ U of a state as (u, v, V00, V01, V11) (eq. 3)."""
+    return s[0], s[1], s[2] * s[2], s[2] * s[4], s[4] * s[4] + s[3] * s[3]
+
+
+@njit(cache=True)
+def _principal(v00: float, v01: float, v11: float) -> tuple[float, float, float, float]:
+    """The principal axes of a 2 × 2 covariance: cos φ, sin φ of the first axis and the
+    variances along the first and the second."""
+    phi = 0.5 * math.atan2(2.0 * v01, v00 - v11)
+    c, s = math.cos(phi), math.sin(phi)
+    first = v00 * c * c + 2.0 * v01 * c * s + v11 * s * s
+    second = v00 * s * s - 2.0 * v01 * c * s + v11 * c * c
+    return c, s, first, second
+
+
+@njit(cache=True)
+def _span(start: float, step: float, cut: float, last: int) -> tuple[int, int]:
+    """The k in [0, last] with |start + k·step| ≤ cut (first, last; empty if first > last)."""
+    if step == 0.0:
+        return (0, last) if abs(start) <= cut else (1, 0)
+    low, high = (-cut - start) / step, (cut - start) / step
+    if step < 0.0:
+        low, high = high, low
+    return max(math.ceil(low), 0), min(math.floor(high), last)
+
+
+@njit(cache=True)
+def _window(
+    height: int, width: int, s: Array, cut: float, max_samples: int
+) -> tuple[NDArray[np.intp], NDArray[np.intp], Array, float]:
+    """The samples of the region of ``s``: the pixels within ``cut`` σ of θ along each
+    principal axis of V, on a grid fixed to the image with a step that keeps them at
+    most about ``max_samples``.  Returns their rows, their columns, their kernel weights
+    N(x; θ, V) (eq. 4), each times the pixels a sample stands for, and |V|^(1/2)."""
+    u, v, v00, v01, v11 = _moments(s)
+    c, sn, first_variance, second_variance = _principal(v00, v01, v11)
+    a, b = math.sqrt(max(first_variance, 1e-12)), math.sqrt(max(second_variance, 1e-12))
+    step = max(1, math.ceil(math.sqrt((2.0 * cut) ** 2 * a * b / max_samples)))
+    extent_u = cut * (abs(c) * a + abs(sn) * b)
+    extent_v = cut * (abs(sn) * a + abs(c) * b)
+    u0 = max(math.ceil((u - extent_u) / step) * step, 0)
+    v0 = max(math.ceil((v - extent_v) / step) * step, 0)
+    u1 = min(math.floor(u + extent_u), width - 1)
+    v1 = min(math.floor(v + extent_v), height - 1)
+    columns_per_row = max((u1 - u0) // step + 1, 0)
+    size = max((v1 - v0) // step + 1, 0) * columns_per_row
+    rows, columns = np.empty(size, np.intp), np.empty(size, np.intp)
+    kernel = np.empty(size)
+    norm = step * step / (2.0 * math.pi * a * b)
+    # the whitened coordinates p, q of a pixel change by dp, dq from column to column, so
+    # the kernel does too, by a factor that itself changes by a constant factor
+    dp, dq = c * step / a, -sn * step / b
+    decay = math.exp(-(dp * dp + dq * dq))
+    n = 0
+    for row in range(v0, v1 + 1, step):
+        p0 = (c * (u0 - u) + sn * (row - v)) / a
+        q0 = (-sn * (u0 - u) + c * (row - v)) / b
+        first_p, last_p = _span(p0, dp, cut, columns_per_row - 1)
+        first_q, last_q = _span(q0, dq, cut, columns_per_row - 1)
+        first, last = max(first_p, first_q), min(last_p, last_q)
+        if first > last:
+            continue
+        p, q = p0 + first * dp, q0 + first * dq
+        weight = norm * math.exp(-0.5 * (p * p + q * q))
+        ratio = math.exp(-(p * dp + q * dq) - 0.5 * (dp * dp + dq * dq))
+        for k in range(first, last + 1):
+            rows[n], columns[n], kernel[n] = row, u0 + k * step, weight
+            weight *= ratio
+            ratio *= decay
+            n += 1
+    return rows[:n], columns[:n], kernel[:n], a * b
+
+
+@njit(cache=True)
+def _histograms(
+    bins: tuple[Bins, ...], count: int, s: Array, cut: float, gamma: float, max_samples: int
+) -> Array:
+    """r(I, s) of eq. 4 for every feature: row f is feature f's kernel histogram."""
+    height, width = bins[0].shape
+    rows, columns, kernel, root = _window(height, width, s, cut, max_samples)
+    out = np.zeros((len(bins), count))
+    for f in range(len(bins)):
+        image = bins[f]
+        for i in range(len(kernel)):
+            out[f, image[rows[i], columns[i]]] += kernel[i]
+    return out * root**gamma  # |V|^(γ/2)
+
+
+@njit(cache=True)
+def _similarity(r: Array, targets: Array, inverse_variance: Array) -> float:
+    """log L: Σ over the features of Σ_m √(r_m o_m) / σ² (eqs. 5–6)."""
+    total = 0.0
+    for f in range(r.shape[0]):
+        part = 0.0
+        for m in range(r.shape[1]):
+            part += math.sqrt(r[f, m] * targets[f, m])
+        total += part * inverse_variance[f]
+    return total
+
+
+@njit(cache=True)
+def _shift(
+    bins: tuple[Bins, ...], r: Array, targets: Array, inverse_variance: Array, s: Array, cut: float,
+    max_samples: int,
+) -> tuple[float, float, float, float, float, float]:  # fmt: skip
+    """One step of eqs. 12–17 before β: Σ q_i, then θ = Σ q_i x_i and
+    Σ q_i (x_i − θ_k)(x_i − θ_k)ᵀ (normalised by Σ q_i) over the pixels of ``s``."""
+    height, width = bins[0].shape
+    weight = np.zeros(r.shape)  # eq. 12 per feature and bin: √(o_m / r_m) / σ²
+    for f in range(r.shape[0]):
+        for m in range(r.shape[1]):
+            if r[f, m] > 0.0:
+                weight[f, m] = math.sqrt(targets[f, m] / r[f, m]) * inverse_variance[f]
+    rows, columns, kernel, _ = _window(height, width, s, cut, max_samples)
+    q = np.zeros(len(kernel))  # eq. 14's q_i, unnormalised
+    for f in range(len(bins)):
+        image = bins[f]
+        for i in range(len(kernel)):
+            q[i] += weight[f, image[rows[i], columns[i]]]
+    u, v = s[0], s[1]
+    total = su = sv = suu = suv = svv = 0.0
+    for i in range(len(kernel)):
+        w = q[i] * kernel[i]
+        du, dv = columns[i] - u, rows[i] - v
+        total += w
+        su += w * du
+        sv += w * dv
+        suu += w * du * du
+        suv += w * du * dv
+        svv += w * dv * dv
+    if total <= 0.0:
+        return 0.0, u, v, 0.0, 0.0, 0.0
+    return total, u + su / total, v + sv / total, suu / total, suv / total, svv / total
+
+
+@njit(cache=True)
+def _state(u: float, v: float, v00: float, v01: float, v11: float, least: float) -> Array:
+    """The state of θ and V (eq. 2), each principal standard deviation at least ``least``."""
+    c, s, first, second = _principal(v00, v01, v11)
+    first, second = max(first, least * least), max(second, least * least)
+    v00 = first * c * c + second * s * s
+    v01 = (first - second) * c * s
+    v11 = first * s * s + second * c * c
+    scale_x = math.sqrt(v00)
+    skew = v01 / scale_x
+    return np.array([u, v, scale_x, math.sqrt(max(v11 - skew * skew, 1e-12)), skew])
+
+
+@njit(cache=True)
+def _outline_shift(a: Array, b: Array) -> float:
+    """The largest move of a point of the 1σ outline (8 points around the ellipse)."""
+    largest = 0.0
+    for k in range(8):
+        angle = 2.0 * math.pi * k / 8
+        c, s = math.cos(angle), math.sin(angle)
+        # a point of the outline: θ + L (cos, sin) with L = Uᵀ = [[scale_x, 0], [skew, scale_y]]
+        du = (b[0] + b[2] * c) - (a[0] + a[2] * c)
+        dv = (b[1] + b[4] * c + b[3] * s) - (a[1] + a[4] * c + a[3] * s)
+        largest = max(largest, math.hypot(du, dv))
+    return largest
+
+
+@njit(cache=True)
+def _search(
+    bins: tuple[Bins, ...], targets: Array, inverse_variance: Array, start: Array,
+    max_iterations: int, tolerance: float, gamma: float, cut: float, line_search: bool,
+    min_size: float, max_samples: int,
+) -> tuple[Array, float, int, bool]:  # fmt: skip
+    """The extended mean-shift from ``start``: the state, its log-likelihood, the
+    iterations and whether it converged (see :func:`extended_mean_shift`)."""
+    count = targets.shape[1]
+    beta = 1.0 / (1.0 - gamma)
+    s = start.copy()
+    r = _histograms(bins, count, s, cut, gamma, max_samples)  # each state's, made once
+    current = _similarity(r, targets, inverse_variance)
+    for iteration in range(1, max_iterations + 1):
+        total, u, v, c00, c01, c11 = _shift(bins, r, targets, inverse_variance, s, cut, max_samples)
+        if total <= 0.0:
+            return s, current, iteration - 1, False
+        step = _state(u, v, beta * c00, beta * c01, beta * c11, min_size)  # eqs. 16–17
+        new_r = _histograms(bins, count, step, cut, gamma, max_samples)
+        new = _similarity(new_r, targets, inverse_variance)
+        halvings = 0
+        while line_search and new < current and halvings < 5:
+            step = (s + step) / 2.0  # halfway back along the step
+            new_r = _histograms(bins, count, step, cut, gamma, max_samples)
+            new = _similarity(new_r, targets, inverse_variance)
+            halvings += 1
+        moved = _outline_shift(s, step)
+        s, r, current = step, new_r, new
+        if moved <= tolerance:
+            return s, current, iteration, True
+    return s, current, max_iterations, False
+
+
+@njit(cache=True)
+def _similarities(
+    bins: tuple[Bins, ...], targets: Array, inverse_variance: Array, states: Array,
+    cut: float, gamma: float, max_samples: int,
+) -> Array:  # fmt: skip
+    out = np.empty(states.shape[0])
+    for i in range(states.shape[0]):
+        r = _histograms(bins, targets.shape[1], states[i], cut, gamma, max_samples)
+        out[i] = _similarity(r, targets, inverse_variance)
+    return out
+
+
+def _compiled(features: Sequence[Feature]) -> tuple[tuple[Bins, ...], Array, Array]:
+    """The features as the compiled functions take them: the bin images, the targets as
+    the rows of one zero-padded matrix, and 1/σ² of each."""
+    if not features:
+        raise ValueError("no feature to compare with")
+    shape = features[0].bins.shape
+    if any(f.bins.shape != shape for f in features):
+        raise ValueError(f"the features' images differ in size: {[f.bins.shape for f in features]}")
+    bins = tuple(np.ascontiguousarray(f.bins, dtype=np.intp) for f in features)
+    targets = np.zeros((len(features), max(f.count for f in features)))
+    for row, f in zip(targets, features, strict=True):
+        row[: f.count] = f.target
+    return bins, targets, np.array([1.0 / f.sigma**2 for f in features])
 
 
 def histogram(bins: Bins, count: int, s: Array, criteria: Criteria = DEFAULT) -> Array:
     """r(I, s) of eq. 4: the kernel-weighted count of each bin in the ellipse of ``s``."""
-    theta, V = moments_of(s)
-    window = _window(bins.shape, theta, V, criteria)
-    return _looks(bins, count, window)[1]
-
-
-def _looks(bins: Bins, count: int, window: _Window) -> tuple[Bins, Array]:
-    """The bin of each pixel of the window, and the window's histogram (eq. 4)."""
-    values = bins[window.rows, window.columns]
-    counts = np.bincount(values, weights=window.kernel, minlength=count).astype(np.float64)
-    return values, window.scale * counts
+    image = (np.ascontiguousarray(bins, dtype=np.intp),)
+    state = np.asarray(s, dtype=float)
+    return _histograms(image, count, state, criteria.cut, criteria.gamma, criteria.max_samples)[0]
 
 
 def log_likelihood(features: Sequence[Feature], s: Array, criteria: Criteria = DEFAULT) -> float:
     """log L(s): the Bhattacharyya terms Σ √r_m √o_m / σ² of every feature (eqs. 5–6)."""
-    theta, V = moments_of(s)
-    window = _window(features[0].bins.shape, theta, V, criteria)
-    return _log_likelihood(features, _all_looks(features, window))
+    return float(log_likelihoods(features, np.asarray(s, dtype=float)[None], criteria)[0])
 
 
-def _all_looks(features: Sequence[Feature], window: _Window) -> list[tuple[Bins, Array]]:
-    return [_looks(f.bins, f.count, window) for f in features]
-
-
-def _log_likelihood(features: Sequence[Feature], looks: Sequence[tuple[Bins, Array]]) -> float:
-    return sum(
-        float(np.sum(np.sqrt(r * f.target))) / f.sigma**2
-        for f, (_, r) in zip(features, looks, strict=True)
-    )
+def log_likelihoods(
+    features: Sequence[Feature], states: Array, criteria: Criteria = DEFAULT
+) -> Array:
+    """:func:`log_likelihood` of each row of ``states`` (n, 5)."""
+    bins, targets, inverse_variance = _compiled(features)
+    return _similarities(
+        bins, targets, inverse_variance, np.ascontiguousarray(states, dtype=float),
+        criteria.cut, criteria.gamma, criteria.max_samples,
+    )  # fmt: skip
 
 
 def extended_mean_shift(
@@ -213,65 +402,19 @@ def extended_mean_shift(
 
     Each iteration weights the pixels of the current ellipse by ω_i = Σ √(o_m / r_m) over
     the features' bins (eq. 12), normalises ω_i N(x_i) into q_i (eq. 14), and moves to
-    θ = Σ q_i x_i (eq. 16) and V = β Σ q_i (x_i − θ_k)(x_i − θ_k)ᵀ (eq. 17).  Raises
+    θ = Σ q_i x_i (eq. 16) and V = β Σ q_i (x_i − θ_k)(x_i − θ_k)ᵀ (eq. 17).  It stops
+    when no point of the 1σ outline moves more than ``criteria.tolerance``.  Raises
     ValueError when the start is not an ellipse.
     """
     s = np.asarray(start, dtype=float)
-    theta, V = moments_of(s)
-    state_of(theta, V)  # checks V
-    beta = 1.0 / (1.0 - criteria.gamma)
-    shape = features[0].bins.shape
-    window = _window(shape, theta, V, criteria)
-    looks = _all_looks(features, window)  # each window's histograms, made once
-    current = _log_likelihood(features, looks)
-    for iteration in range(1, criteria.max_iterations + 1):
-        if len(window.kernel) == 0:
-            return SearchResult(s, current, iteration - 1, False)
-        weight = np.zeros(len(window.kernel))
-        for f, (values, r) in zip(features, looks, strict=True):  # eq. 12, over the features
-            ratio = np.divide(f.target, r, out=np.zeros_like(r), where=r > 0)
-            weight += np.sqrt(ratio)[values] / f.sigma**2
-        q = weight * window.kernel
-        if q.sum() <= 0:
-            return SearchResult(s, current, iteration - 1, False)
-        q /= q.sum()  # eq. 14
-        new_theta = q @ window.x  # eq. 16
-        d = window.x - theta
-        new_V = beta * (d * q[:, None]).T @ d  # eq. 17
-        new_V = _bounded(new_V, criteria.min_size)
-        step = state_of(new_theta, new_V)
-        new_window = _window(shape, new_theta, new_V, criteria)
-        new_looks = _all_looks(features, new_window)
-        new = _log_likelihood(features, new_looks)
-        halvings = 0
-        while criteria.line_search and new < current and halvings < 5:
-            step = (s + step) / 2  # halfway back along the step
-            new_theta, new_V = moments_of(step)
-            new_window = _window(shape, new_theta, new_V, criteria)
-            new_looks = _all_looks(features, new_window)
-            new = _log_likelihood(features, new_looks)
-            halvings += 1
-        moved = _outline_shift(theta, V, new_theta, new_V)
-        s, theta, V, current = step, new_theta, new_V, new
-        window, looks = new_window, new_looks
-        if moved <= criteria.tolerance:
-            return SearchResult(s, current, iteration, True)
-    return SearchResult(s, current, criteria.max_iterations, False)
-
-
-def _bounded(V: Array, least: float) -> Array:
-    """V with each principal standard deviation at least ``least`` pixels."""
-    values, vectors = np.linalg.eigh((V + V.T) / 2)
-    return (vectors * np.maximum(values, least**2)) @ vectors.T
-
-
-def _outline_shift(theta0: Array, V0: Array, theta1: Array, V1: Array) -> float:
-    """The largest move of a point of the 1σ outline (8 points around the ellipse)."""
-    angles = np.linspace(0, 2 * np.pi, 8, endpoint=False)
-    circle = np.stack([np.cos(angles), np.sin(angles)])
-    a = theta0[:, None] + np.linalg.cholesky(V0) @ circle
-    b = theta1[:, None] + np.linalg.cholesky(V1) @ circle
-    return float(np.max(np.linalg.norm(a - b, axis=0)))
+    state_of(*moments_of(s))  # checks V
+    bins, targets, inverse_variance = _compiled(features)
+    state, value, iterations, converged = _search(
+        bins, targets, inverse_variance, s.copy(), criteria.max_iterations, criteria.tolerance,
+        criteria.gamma, criteria.cut, criteria.line_search, criteria.min_size,
+        criteria.max_samples,
+    )  # fmt: skip
+    return SearchResult(state, float(value), int(iterations), bool(converged))
 
 
 def target_of(bins: Bins, count: int, s: Array, criteria: Criteria = DEFAULT) -> Array:
@@ -281,3 +424,19 @@ def target_of(bins: Bins, count: int, s: Array, criteria: Criteria = DEFAULT) ->
     if total <= 0:
         raise ValueError(f"the ellipse {np.round(s, 2).tolist()} holds no pixel of the image")
     return r / total
+
+
+def warm_up() -> None:
+    """Compile the search and the likelihood now (or load them from the cache), for one
+    feature and for two (colour, and colour with the foreground).
+
+    The first compilation takes seconds; a service calls this before it says it is
+    ready, so that its first frame is not late by that much.
+    """
+    bins = np.zeros((8, 8), np.intp)
+    start = state_of(np.array([4.0, 4.0]), np.eye(2) * 4.0)
+    for count in (1, 2):
+        features = [Feature(bins, np.array([1.0, 0.0]))] * count
+        extended_mean_shift(features, start, Criteria(max_iterations=1))
+        log_likelihoods(features, start[None])
+    histogram(bins, 2, start)

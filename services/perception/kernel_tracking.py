@@ -32,7 +32,7 @@ from services.perception.kernel import (
     Criteria,
     Feature,
     extended_mean_shift,
-    log_likelihood,
+    log_likelihoods,
     moments_of,
 )
 
@@ -58,14 +58,10 @@ def laplace(features: Sequence[Feature], start: Array, criteria: Criteria = DEFA
     axis by axis (second differences; a flat or concave-up axis gets a wide variance)."""
     found = extended_mean_shift(features, start, criteria)
     s, centre = found.state, found.log_likelihood
-    variances = np.empty(len(s))
-    for j, h in enumerate(CURVATURE_STEPS):
-        step = np.zeros(len(s))
-        step[j] = h
-        up = log_likelihood(features, s + step, criteria)
-        down = log_likelihood(features, s - step, criteria)
-        curvature = -(up - 2 * centre + down) / h**2
-        variances[j] = 1.0 / curvature if curvature > 1e-6 else 1e6
+    steps = np.diag(CURVATURE_STEPS)
+    up, down = np.split(log_likelihoods(features, np.vstack([s + steps, s - steps]), criteria), 2)
+    curvature = -(up - 2 * centre + down) / CURVATURE_STEPS**2
+    variances = np.where(curvature > 1e-6, 1.0 / np.maximum(curvature, 1e-6), 1e6)
     return Laplace(s, np.diag(variances), centre, found.iterations)
 
 
@@ -127,12 +123,21 @@ def overlap(state: Array, box: Box2, shape: tuple[int, int]) -> float:
     """|R_e ∩ R_gt| / |R_e ∪ R_gt| in pixels of an image of ``shape`` (rows, columns),
     the ellipse being the state's 2σ region (a uniform ellipse's outline; eq. 31)."""
     theta, V = moments_of(state)
-    rows, columns = np.mgrid[0 : shape[0], 0 : shape[1]]
+    reach = 2.0 * np.sqrt(np.diag(V))  # the 2σ ellipse's half box
+    # only the pixels of the box around both regions can be in either
+    u0 = max(int(min(theta[0] - reach[0], box.u)), 0)
+    v0 = max(int(min(theta[1] - reach[1], box.v)), 0)
+    u1 = min(int(np.ceil(max(theta[0] + reach[0], box.u + box.width))) + 1, shape[1])
+    v1 = min(int(np.ceil(max(theta[1] + reach[1], box.v + box.height))) + 1, shape[0])
+    if u1 <= u0 or v1 <= v0:
+        return 0.0
+    rows, columns = np.mgrid[v0:v1, u0:u1]
     d = np.stack([columns - theta[0], rows - theta[1]], axis=-1)
     inside = np.einsum("...i,ij,...j->...", d, np.linalg.inv(V), d) <= 4.0
-    truth = np.zeros(shape, bool)
-    u0, v0 = max(round(box.u), 0), max(round(box.v), 0)
-    truth[v0 : round(box.v + box.height), u0 : round(box.u + box.width)] = True
+    truth = np.zeros(inside.shape, bool)
+    bu, bv = max(round(box.u), 0), max(round(box.v), 0)
+    truth[max(bv - v0, 0) : round(box.v + box.height) - v0,
+          max(bu - u0, 0) : round(box.u + box.width) - u0] = True  # fmt: skip
     union = np.count_nonzero(inside | truth)
     return np.count_nonzero(inside & truth) / union if union else 0.0
 
@@ -224,7 +229,7 @@ class MixtureKalmanTracker:
 
         def predicted() -> Array:
             c = self.components_[self.rng.choice(len(weights), p=weights)]
-            return _valid(self.rng.multivariate_normal(c.mean, c.covariance)[None])[0]
+            return _valid(_draw(self.rng, c.mean, c.covariance))
 
         best = self.components_[int(np.argmax(weights))].mean
         return modes_from(
@@ -266,9 +271,14 @@ def _mode_weights(found: Sequence[Laplace]) -> Array:
 
 
 def _gaussian(x: Array, mean: Array, covariance: Array) -> float:
-    d = x - mean
+    return float(np.exp(_log_gaussian(x, mean, covariance)))
+
+
+def _log_gaussian(x: Array, mean: Array, covariance: Array) -> Array:
+    """log N(x; mean, covariance), row by row where x or mean has rows."""
+    d = np.asarray(x - mean)
     _, logdet = np.linalg.slogdet(2 * np.pi * covariance)
-    return float(np.exp(-0.5 * d @ np.linalg.solve(covariance, d) - 0.5 * logdet))
+    return -0.5 * np.sum(d * np.linalg.solve(covariance, d.T).T, axis=-1) - 0.5 * logdet
 
 
 class BootstrapParticleFilter:
@@ -313,12 +323,11 @@ class BootstrapParticleFilter:
 
     def predict(self) -> None:
         """Each particle takes a step of the random walk (eq. 29's proposal)."""
-        steps = self.rng.multivariate_normal(np.zeros(len(self.x)), self.Q, len(self.particles_))
-        self.particles_ = _valid(self.particles_ + steps)
+        self.particles_ = _valid(_draw(self.rng, self.particles_, self.Q))
 
     def update(self, features: Sequence[Feature]) -> Array:
         """Weights ∝ the likelihood of each particle; the estimate; resampling if needed."""
-        logs = np.array([log_likelihood(features, p, self.criteria) for p in self.particles_])
+        logs = log_likelihoods(features, self.particles_, self.criteria)
         weights = self.weights_ * np.exp(logs - logs.max())
         self.weights_ = weights / weights.sum()
         self.x = self.weights_ @ self.particles_
@@ -369,40 +378,46 @@ class MeanShiftParticleFilter(BootstrapParticleFilter):
 
     def update(self, features: Sequence[Feature]) -> Array:
         found = self._modes(features)
-        rho = _mode_weights(found)
+        before = self._previous
+        n, dim = before.shape
+        # each mode's product with the random walk from a particle is a Gaussian whose
+        # covariance does not depend on the particle; the random walk alone is the last
         Q_inv = np.linalg.inv(self.Q)
-        # per mode: the covariance of its product with the random walk, and the
-        # innovation's covariance; they do not depend on the particle
-        products = []
-        for m in found:
+        covariances, means, logs = [], [], []
+        for m, r in zip(found, _mode_weights(found), strict=True):
             R_inv = np.linalg.inv(m.covariance)
-            products.append((R_inv, np.linalg.inv(Q_inv + R_inv), self.Q + m.covariance))
-        n = len(self._previous)
-        moved = np.empty_like(self._previous)
-        proposal = np.empty(n)
-        for i, before in enumerate(self._previous):
-            # each mode's product with the random walk from this particle: a Gaussian
-            parts = [
-                (r * _gaussian(m.mode, before, S), P @ (Q_inv @ before + R_inv @ m.mode), P)
-                for m, r, (R_inv, P, S) in zip(found, rho, products, strict=True)
-            ]
-            share = np.array([w for w, _, _ in parts])
-            share = (1 - self.defensive) * share / share.sum() if share.sum() > 0 else share * 0
-            choices = [*parts, (0.0, before, self.Q)]
-            mixture = np.append(share, 1.0 - share.sum())
-            j = self.rng.choice(len(choices), p=mixture)
-            moved[i] = _valid(self.rng.multivariate_normal(choices[j][1], choices[j][2])[None])[0]
-            proposal[i] = sum(
-                w * _gaussian(moved[i], mean, P)
-                for w, (_, mean, P) in zip(mixture, choices, strict=True)
-            )
-        logs = np.array([log_likelihood(features, p, self.criteria) for p in moved])
-        prior = np.array(
-            [_gaussian(s, b, self.Q) for s, b in zip(moved, self._previous, strict=True)]
+            P = np.linalg.inv(Q_inv + R_inv)
+            covariances.append(P)
+            means.append((before @ Q_inv + R_inv @ m.mode) @ P)  # P (Q⁻¹ s′ + R⁻¹ m)
+            logs.append(np.log(r) + _log_gaussian(m.mode, before, self.Q + m.covariance))
+        share = np.exp(np.array(logs) - np.max(logs, axis=0)).T  # (n, modes)
+        share = (1 - self.defensive) * share / share.sum(axis=1, keepdims=True)
+        mixture = np.hstack([share, np.full((n, 1), self.defensive)])
+        covariances.append(self.Q)
+        means.append(before)
+        # each particle draws its component, then its move
+        chosen = (self.rng.random((n, 1)) > np.cumsum(mixture, axis=1)).sum(axis=1)
+        chosen = np.minimum(chosen, len(covariances) - 1)
+        factors = np.linalg.cholesky(np.array(covariances))
+        noise = self.rng.standard_normal((n, dim))
+        component_means = np.stack(means)  # (components, n, dim)
+        moved = component_means[chosen, np.arange(n)] + np.einsum(
+            "nij,nj->ni", factors[chosen], noise
         )
-        weights = self.weights_ * np.exp(logs - logs.max()) * prior / np.maximum(proposal, 1e-300)
+        moved = _valid(moved)
+        proposal = sum(
+            mixture[:, j] * np.exp(_log_gaussian(moved, component_means[j], covariances[j]))
+            for j in range(len(covariances))
+        )
+        likelihood = log_likelihoods(features, moved, self.criteria)
+        prior = _log_gaussian(moved, before, self.Q)
+        log_weights = (
+            np.log(np.maximum(self.weights_, 1e-300)) + likelihood + prior
+            - np.log(np.maximum(proposal, 1e-300))
+        )  # fmt: skip
+        weights = np.exp(log_weights - log_weights.max())  # eq. 28
         self.particles_ = moved
-        self.weights_ = weights / weights.sum() if weights.sum() > 0 else np.full(n, 1.0 / n)
+        self.weights_ = weights / weights.sum()
         self.x = self.weights_ @ self.particles_
         self._resample()
         return self.x
@@ -410,18 +425,24 @@ class MeanShiftParticleFilter(BootstrapParticleFilter):
     def _modes(self, features: Sequence[Feature]) -> list[Laplace]:
         def predicted() -> Array:
             before = self._previous[self.rng.choice(len(self.weights_), p=self.weights_)]
-            step = self.rng.multivariate_normal(np.zeros(len(before)), self.Q)
-            return _valid((before + step)[None])[0]
+            return _valid(_draw(self.rng, before, self.Q))
 
         return modes_from(
             features, self.modes, self.alpha, predicted, self.x, self.rng, self.criteria
         )
 
 
+def _draw(rng: np.random.Generator, mean: Array, covariance: Array) -> Array:
+    """A draw from N(mean, covariance) for the mean, or for each of its rows (by the
+    Cholesky factor: NumPy's multivariate_normal factors the covariance anew each call)."""
+    noise = rng.standard_normal(np.shape(mean))
+    return mean + noise @ np.linalg.cholesky(covariance).T
+
+
 def _valid(states: Array, least: float = 1.0) -> Array:
-    """States whose scales stay positive (a random walk may cross zero)."""
+    """A state, or rows of them, whose scales stay positive (a random walk may cross zero)."""
     out = states.copy()
-    out[:, 2:4] = np.maximum(out[:, 2:4], least)
+    out[..., 2:4] = np.maximum(out[..., 2:4], least)
     return out
 
 

@@ -1,11 +1,13 @@
-"""Perception on the bus: faces, hands and pointing gestures from the cameras.
+"""Perception on the bus: faces, hands, people and pointing gestures from the cameras.
 
 Each colour image (``sensors/camera``, with ``sensors/camera/info``) goes through
 :class:`~services.perception.core.Perception` with the newest time-of-flight cloud
 (``sensors/tof`` and its info) for the 3D positions.  Out go ``perception/faces`` (Face),
-``perception/hands`` (Hand) and ``perception/gesture`` (Gesture), stamped with the
-image's stamp.  The known objects of the context area come from the scene model: asked
-once at the start, then kept current by its events.
+``perception/hands`` (Hand), ``perception/gesture`` (Gesture) and ``perception/tracks``
+(Track2D: each person in view as a kernel-tracked ellipse started from his face,
+:mod:`~services.perception.person_tracking`), stamped with the image's stamp.  The
+known objects of the context area come from the scene model: asked once at the start,
+then kept current by its events.
 
 Each chunk of stereo audio (``sensors/audio``) goes through the speaker localisation
 (:mod:`~services.perception.speakers`); its sources go out on ``perception/speakers``
@@ -28,6 +30,7 @@ from common.imaging import view_of
 from common.messages.geometry import Vec3
 from common.messages.oas import OasState
 from common.messages.perception import (
+    Ellipse,
     Face,
     FaceEntry,
     ForgottenEntry,
@@ -36,9 +39,12 @@ from common.messages.perception import (
     Persons,
     Speaker,
     Speakers,
+    Track,
+    Track2D,
 )
 from common.messages.scene import Match, SceneEvent, SceneObjectBody, SceneObjects, SceneQuery
 from common.messages.sensors import AudioChunk, CameraCommand, CameraInfo, Image, PointCloud
+from services.perception import kernel
 from services.perception.attention import (
     PersonAttention,
     Settings,
@@ -48,6 +54,7 @@ from services.perception.attention import (
     view_of_camera,
 )
 from services.perception.core import Perception
+from services.perception.person_tracking import PersonTracker
 from services.perception.speakers import Geometry, SpeakerLocalizer
 
 log = logging.getLogger(__name__)
@@ -63,6 +70,7 @@ class PerceptionNode:
         microphones: Geometry | None = None,
         attention: Settings | None = None,
     ) -> None:
+        kernel.warm_up()  # before the service says it is ready: its first frames are on time
         self.bus = bus
         self.perception = Perception(seed=seed)
         self.camera: CameraInfo | None = None
@@ -73,8 +81,9 @@ class PerceptionNode:
         self.objects: dict[str, np.ndarray] = {}
         self.out = {
             topic: bus.publisher(bus.own(topic), stream=True)
-            for topic in ("faces", "hands", "gesture")
+            for topic in ("faces", "hands", "gesture", "tracks")
         }
+        self.people = PersonTracker()
         bus.subscribe(bus.key("sensors", "camera"), Image, self.on_image, stream=True)
         bus.subscribe(bus.key("sensors", "camera", "info"), CameraInfo, self.on_camera, stream=True)
         bus.subscribe(bus.key("sensors", "tof"), PointCloud, self.on_cloud, stream=True)
@@ -156,8 +165,31 @@ class PerceptionNode:
         self.out["faces"].put(Face(stamp=image.stamp, frame="camera", faces=seen.faces))
         self.out["hands"].put(Hand(stamp=image.stamp, frame="camera", hands=seen.hands))
         self.out["gesture"].put(seen.gesture)
+        self._track(image.stamp, pixels, seen.faces)
         if camera is not None and camera.pose is not None:
             self._attend(image.stamp, camera, seen.faces)
+
+    def _track(self, stamp: float, pixels: np.ndarray, faces: list[FaceEntry]) -> None:
+        """The people in view as kernel-tracked ellipses."""
+        try:
+            tracks = self.people.update(pixels, [face.box for face in faces])
+        except ValueError as exc:
+            self.bus.report(self.bus.key("sensors", "camera"), "invalid", str(exc))
+            return
+        height, width = pixels.shape[:2]
+        out = []
+        for track in tracks:
+            u, v, scale_x, scale_y, skew = (float(x) for x in np.round(track.state, 3))
+            out.append(
+                Track(
+                    id=track.id,
+                    confidence=round(min(max(track.confidence, 0.0), 1.0), 4),
+                    label="person",
+                    ellipse=Ellipse(u=u, v=v, scale_x=scale_x, scale_y=scale_y, skew=skew),
+                    box=track.box(width, height),
+                )
+            )
+        self.out["tracks"].put(Track2D(stamp=stamp, frame="camera", tracks=out))
 
     def _attend(self, stamp: float, camera: CameraInfo, faces: list[FaceEntry]) -> None:
         """Person attention by the faces of one frame, in the world."""

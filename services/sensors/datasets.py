@@ -212,91 +212,130 @@ def activity_set() -> list[Sequence]:
     return out
 
 
+#: The two people the tracking set is played by: each sequence is recorded with each.
+TRACKING_WALKERS: tuple[dict[str, Any], ...] = (
+    {"name": "walker", "stature": 1.75, "shirt": "purple"},
+    {"name": "walker-b", "stature": 1.68, "shirt": "grey", "trousers": "black",
+     "skin": "skin_medium", "speed": 1.1},
+)  # fmt: skip
+
+
 def tracking_set() -> list[Sequence]:
-    walker = {"name": "walker", "stature": 1.75, "shirt": "purple"}
+    """The hard cases of the seed's person tracking (Zivkovic §6.2, LAAS lines 3375–3520):
+    clutter, an occluding passer-by, a change of light, sudden motion, two people crossing,
+    a close head; each 16 s, played by each of :data:`TRACKING_WALKERS`, who crosses the
+    view back and forth and stays in it."""
     crossing = [
-        {"activity": "walk", "to": [2.8, 1.2]},
+        {"activity": "walk", "to": [2.8, 0.8]},
         {"activity": "wave", "face": "robot"},
-        {"activity": "walk", "to": [2.8, -1.0]},
+        {"activity": "walk", "to": [2.8, -0.8]},
+        {"activity": "walk", "to": [2.8, 0.6]},
+        {"activity": "walk", "to": [2.8, -0.6]},
     ]
-    cases: dict[str, dict[str, Any]] = {
-        "clutter": {
-            "room": {"clutter": 320},
-            "people": [{"id": 1, **walker, "start": [2.8, -1.0], "script": crossing}],
-        },
-        "occlusion": {
-            "people": [
-                {
-                    "id": 1,
-                    **walker,
-                    "start": [3.2, -0.1],
-                    "script": [{"activity": "wave", "cycles": 12}],
-                },
-                {
-                    "id": 2,
-                    "name": "passer",
-                    "stature": 1.7,
-                    "shirt": "black",
-                    "start": [1.8, -1.6],
-                    "enter": 1.5,
-                    "script": [{"activity": "walk", "to": [1.8, 1.8]}],
-                },
-            ]
-        },
-        "illumination": {
-            "lighting": [[0, 1.0], [2.5, 1.0], [3.5, 0.35], [5.5, 0.35], [6.5, 1.3]],
-            "people": [{"id": 1, **walker, "start": [2.8, -1.0], "script": crossing}],
-        },
-        "sudden-motion": {
-            "people": [
-                {
-                    "id": 1,
-                    **walker,
-                    "speed": 1.6,
-                    "start": [2.6, -1.2],
-                    "script": [
-                        {"activity": "walk", "to": [2.6, 1.2]},
-                        {"activity": "walk", "to": [2.6, -1.2]},
-                        {"activity": "walk", "to": [2.6, 0.6]},
-                    ],
-                }
-            ]
-        },
-        "two-people": {
-            "people": [
-                {
-                    "id": 1,
-                    **walker,
-                    "start": [3.0, -1.2],
-                    "script": [{"activity": "walk", "to": [3.0, 1.2]}],
-                },
-                {
-                    "id": 2,
-                    **FEMALE,
-                    "start": [2.4, 1.2],
-                    "script": [{"activity": "walk", "to": [2.4, -1.2]}],
-                },
-            ]
-        },
-        "close-head": {
-            "people": [
-                {
-                    "id": 1,
-                    **walker,
-                    "start": [1.1, 0.0],
-                    "script": [
-                        {"activity": "idle", "face": "robot", "duration": 2.0},
-                        {"activity": "bow"},
-                        {"activity": "call"},
-                    ],
-                }
-            ]
-        },
-    }
     out = []
-    for i, (name, case) in enumerate(cases.items()):
-        scenario = _room(2000 + i, f"tracking-{name}", duration=8.0, **case)
-        out.append(Sequence(f"tracking-{name}", scenario, _IMAGES, {"condition": name}))
+    for rep, walker in enumerate(TRACKING_WALKERS):
+        cases: dict[str, dict[str, Any]] = {
+            "clutter": {
+                "room": {"clutter": 320},
+                "people": [{"id": 1, **walker, "start": [2.8, -0.8], "script": crossing}],
+            },
+            "occlusion": {
+                "people": [
+                    {
+                        "id": 1,
+                        **walker,
+                        "start": [3.2, -0.1],
+                        "script": [{"activity": "wave", "cycles": 24}],
+                    },
+                    *(
+                        {
+                            "id": 2 + k,
+                            "name": f"passer-{k}",
+                            "stature": 1.7,
+                            "shirt": "black",
+                            "start": [1.8, side],
+                            "enter": enter,
+                            "script": [{"activity": "walk", "to": [1.8, -side]}],
+                        }
+                        for k, (side, enter) in enumerate(((-1.6, 1.5), (1.6, 8.0)))
+                    ),
+                ]
+            },
+            "illumination": {
+                "lighting": [
+                    [0, 1.0],
+                    [2.5, 1.0],
+                    [3.5, 0.35],
+                    [6.5, 0.35],
+                    [7.5, 1.3],
+                    [11.0, 1.3],
+                    [12.0, 0.6],
+                ],
+                "people": [{"id": 1, **walker, "start": [2.8, -0.8], "script": crossing}],
+            },
+            "sudden-motion": {
+                "people": [
+                    {
+                        "id": 1,
+                        **walker,
+                        "speed": 1.6,
+                        "start": [2.6, -0.8],
+                        "script": [
+                            {"activity": "walk", "to": [2.6, 0.8]},
+                            {"activity": "walk", "to": [2.6, -0.8]},
+                            {"activity": "idle", "duration": 1.0},
+                            {"activity": "walk", "to": [2.6, 0.8]},
+                            {"activity": "walk", "to": [2.6, -0.6]},
+                            {"activity": "walk", "to": [2.6, 0.6]},
+                        ],
+                    }
+                ]
+            },
+            "two-people": {
+                "people": [
+                    {
+                        "id": 1,
+                        **walker,
+                        "start": [3.0, -0.8],
+                        "script": [
+                            {"activity": "walk", "to": [3.0, 0.8]},
+                            {"activity": "walk", "to": [3.0, -0.8]},
+                            {"activity": "walk", "to": [3.0, 0.8]},
+                        ],
+                    },
+                    {
+                        "id": 2,
+                        **FEMALE,
+                        "start": [2.4, 0.8],
+                        "script": [
+                            {"activity": "walk", "to": [2.4, -0.8]},
+                            {"activity": "walk", "to": [2.4, 0.8]},
+                            {"activity": "walk", "to": [2.4, -0.8]},
+                        ],
+                    },
+                ]
+            },
+            "close-head": {
+                "people": [
+                    {
+                        "id": 1,
+                        **walker,
+                        "start": [1.1, 0.0],
+                        "script": [
+                            {"activity": "idle", "face": "robot", "duration": 2.0},
+                            {"activity": "bow"},
+                            {"activity": "call"},
+                            {"activity": "wave"},
+                            {"activity": "bow"},
+                        ],
+                    }
+                ]
+            },
+        }
+        for i, (name, case) in enumerate(cases.items()):
+            scenario = _room(2000 + 10 * rep + i, f"tracking-{name}-{rep}", duration=16.0, **case)
+            labels = {"condition": name, "walker": walker["name"]}
+            out.append(Sequence(f"tracking-{name}-{rep}", scenario, _IMAGES, labels))
     return out
 
 

@@ -1,4 +1,5 @@
-"""Perception on a real bus: the speakers of stereo audio chunks."""
+"""Perception on a real bus: the speakers of stereo audio chunks, the person memory and the
+people tracked in the simulated world's images."""
 
 from __future__ import annotations
 
@@ -7,13 +8,15 @@ import pytest
 
 from common.arrays import Array
 from common.messages.error import Error
-from common.messages.perception import Persons, Speakers
+from common.messages.perception import Persons, Speakers, Track2D
 from common.messages.sensors import AudioChunk
+from services.perception.kernel_tracking import overlap
 from services.sensors import audio
 from tests.conftest import ROOT, WORLD, System, service_table, spinning, wait_for
 from tests.integration.test_sensors import Collector
 
 RATE = 16000
+IMAGE = (240, 320)  # the simulated camera's rows and columns
 
 
 @pytest.fixture(scope="module")
@@ -177,3 +180,37 @@ def test_a_call_from_out_of_view_turns_the_head_and_the_memory_keeps_the_first_p
     assert np.hypot(anna_kept.position.x - 2.0, anna_kept.position.y + 0.3) < 0.4
     assert bert_seen.trusted and not bert_seen.moving
     assert np.degrees(bert_seen.azimuth) == pytest.approx(54.8, abs=4.0)
+
+
+@WORLD
+def test_the_people_in_view_are_tracked_as_ellipses_on_their_bodies(world):
+    with world.client() as bus:
+        tracks, truth = Collector(), Collector()
+        bus.subscribe(bus.key("perception", "tracks"), Track2D, tracks, stream=False,
+                      capacity=4096)  # fmt: skip
+        bus.subscribe(bus.key("sensors", "truth", "tracks"), Track2D, truth, stream=False,
+                      capacity=4096)  # fmt: skip
+
+        def paired() -> list[tuple[Track2D, Track2D]]:
+            ours = {d.stamp: d for d in tracks.snapshot()}
+            return [(ours[d.stamp], d) for d in truth.snapshot() if d.stamp in ours]
+
+        with spinning(bus):
+            wait_for(lambda: len(paired()) >= 30, timeout=60)
+        assert bus.errors_sent == 0
+    pairs = paired()
+    on_a_person = []
+    for ours, seen in pairs:
+        people = [t.box for t in seen.tracks if t.label == "person"]
+        if not people:
+            continue
+        best = max(
+            (overlap(np.array([t.ellipse.u, t.ellipse.v, t.ellipse.scale_x, t.ellipse.scale_y,
+                               t.ellipse.skew]), box, IMAGE)
+             for t in ours.tracks for box in people),
+            default=0.0,
+        )  # fmt: skip
+        on_a_person.append(best > 0.3)
+    assert len(on_a_person) >= 20
+    assert np.mean(on_a_person) > 0.7, on_a_person
+    assert all(t.label == "person" and 0 <= t.confidence <= 1 for d, _ in pairs for t in d.tracks)

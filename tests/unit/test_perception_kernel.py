@@ -61,13 +61,25 @@ def test_the_kernel_histogram_weights_the_centre_and_scales_with_the_region():
     bins = np.zeros((H, W), np.intp)
     bins[:, 160:] = 1  # left half bin 0, right half bin 1
     s = state_of(np.array([150.0, 120.0]), np.diag([100.0, 100.0]))
-    r = histogram(bins, 2, s, Criteria(gamma=0.0))
+    every_pixel = 10**6  # no sampling: 2500 pixels in the region
+    r = histogram(bins, 2, s, Criteria(gamma=0.0, max_samples=every_pixel))
     # 10 px left of the border: most of the Gaussian's mass is in bin 0 (Φ(1) = 0.84)
     assert r[0] / r.sum() == pytest.approx(0.841, abs=0.01)
     # the 2.5σ cut along each axis keeps 0.9876² of the mass
     assert r.sum() == pytest.approx(0.9876**2, abs=0.01)
-    wide = histogram(bins, 2, s, Criteria(gamma=0.1))
+    wide = histogram(bins, 2, s, Criteria(gamma=0.1, max_samples=every_pixel))
     assert wide.sum() / r.sum() == pytest.approx(100.0**0.1)  # |V|^(γ/2), eq. 4
+
+
+def test_a_large_region_is_sampled_on_a_grid_with_the_same_histogram():
+    image, theta, _ = player()
+    bins = hue_saturation_bins(image)  # the player, the field around him
+    s = state_of(theta + 1.3, np.array([[900.0, 200.0], [200.0, 400.0]]))
+    full = histogram(bins, COUNT, s, Criteria(max_samples=10**6))  # 14 700 pixels
+    sampled = histogram(bins, COUNT, s)  # 1000 samples at most: every 4th row and column
+    assert sampled.sum() == pytest.approx(full.sum(), rel=0.01)
+    # the Bhattacharyya coefficient of the two, as eq. 6 compares them
+    assert np.sum(np.sqrt(sampled / sampled.sum() * full / full.sum())) > 0.985
 
 
 def test_hue_saturation_bins_are_the_seeds_8_by_8():
@@ -81,7 +93,9 @@ def test_hue_saturation_bins_are_the_seeds_8_by_8():
 
 def test_the_extended_mean_shift_recovers_the_scale_and_rotation_of_fig_1():
     image, theta, V = player()
-    target = target_of(hue_saturation_bins(image), COUNT, state_of(theta, V))
+    # run to convergence on every pixel: the shape creeps a fraction of a pixel an iteration
+    exact = Criteria(tolerance=0.02, max_iterations=400, max_samples=10**6)
+    target = target_of(hue_saturation_bins(image), COUNT, state_of(theta, V), exact)
     # the image scaled 1.5 times vertically, then rotated 45° about its centre
     angle = np.radians(45.0)
     A = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]]) @ np.diag(
@@ -93,7 +107,7 @@ def test_the_extended_mean_shift_recovers_the_scale_and_rotation_of_fig_1():
     true_theta, true_V = A @ theta + t, A @ V @ A.T
     features = [Feature(hue_saturation_bins(warped), target)]
     start = state_of(true_theta + np.array([6.0, -5.0]), V)  # the old shape, a little off
-    found = extended_mean_shift(features, start, Criteria(tolerance=0.02, max_iterations=400))
+    found = extended_mean_shift(features, start, exact)
     assert found.converged
     assert np.linalg.norm(found.theta - true_theta) < 2.0
     (minor, major), direction = axes(found.V)
@@ -102,11 +116,11 @@ def test_the_extended_mean_shift_recovers_the_scale_and_rotation_of_fig_1():
         true_minor, rel=0.1
     )
     assert direction == pytest.approx(true_direction, abs=5.0)
-    assert found.log_likelihood > log_likelihood(features, start)
+    assert found.log_likelihood > log_likelihood(features, start, exact)
     # the position-only mean-shift of the seed's Fig. 1b keeps the old, upright shape:
     # its likelihood is below the extended search's
     upright = state_of(found.theta, V)
-    assert log_likelihood(features, upright) < found.log_likelihood
+    assert log_likelihood(features, upright, exact) < found.log_likelihood
 
 
 def test_a_search_from_the_mode_stays_there_and_a_line_search_never_loses():
