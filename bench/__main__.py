@@ -15,6 +15,7 @@ from bench import (
     attention,
     bus,
     codec,
+    condensation,
     dialog,
     fusion,
     kernel,
@@ -29,7 +30,7 @@ from bench.report import machine
 
 MODULES = {m.__name__.rsplit(".", 1)[1]: m for m in (
     codec, bus, playback, supervisor, world, scene_model, dialog, pointing, speakers, attention,
-    kernel, fusion, activity)}  # fmt: skip
+    kernel, condensation, fusion, activity)}  # fmt: skip
 
 
 def main(names: list[str]) -> None:

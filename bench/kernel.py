@@ -25,8 +25,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from bench.report import table
-from common.messages.geometry import Box2
-from common.messages.perception import Track2D
+from common.messages.perception import Track, Track2D
 from common.messages.sensors import Image
 from services.perception.kernel import (
     HS_BINS,
@@ -85,32 +84,43 @@ SEED_COST = [(1.0, 1.0), (12.5 / 2.5, 7.2 / 2.1), (16.7 / 2.5, 8.9 / 2.1), (29.2
 #: The fewest frames an appearance must last to be tracked (1 s).
 SHORTEST = 15
 
-Truth = dict[int, tuple[Box2, Any]]  # a person's id: his box and his pixels' ellipse
+#: The truth's tracks of a frame by id: a person's (10, 20, …: his box and his pixels'
+#: ellipse), his head's (11, 21, …) and his hands'.
+Truth = dict[int, Track]
 
 
-def _frames(scenario: dict[str, Any], name: str) -> list[tuple[np.ndarray, np.ndarray, Truth]]:
-    """Each frame's image, the empty room's image at the same instant, and the people seen."""
+def render(
+    scenario: dict[str, Any], name: str, background: bool = True
+) -> list[tuple[np.ndarray, np.ndarray | None, Truth]]:
+    """Each frame's image, the empty room's image at the same instant (if ``background``),
+    and the truth."""
     world = World(parse_scenario(scenario, name))
-    empty = World(parse_scenario(scenario | {"people": []}, name))
+    empty = World(parse_scenario(scenario | {"people": []}, name)) if background else None
     out = []
     for k in range(int(world.duration * RATE)):
-        t = k / RATE
-        seen, background = dict(world.camera(t)), dict(empty.camera(t))
-        image, empty_image, tracks = seen["camera"], background["camera"], seen["truth/tracks"]
-        assert isinstance(image, Image) and isinstance(empty_image, Image)
-        assert isinstance(tracks, Track2D)
-        people = {tr.id: (tr.box, tr.ellipse) for tr in tracks.tracks if tr.label == "person"}
-        out.append((image.pixels.to_numpy(), empty_image.pixels.to_numpy(), people))
+        seen = dict(world.camera(k / RATE))
+        image, tracks = seen["camera"], seen["truth/tracks"]
+        assert isinstance(image, Image) and isinstance(tracks, Track2D)
+        room: np.ndarray | None = None
+        if empty is not None:
+            seen_empty = dict(empty.camera(k / RATE))["camera"]
+            assert isinstance(seen_empty, Image)
+            room = seen_empty.pixels.to_numpy()
+        out.append((image.pixels.to_numpy(), room, {tr.id: tr for tr in tracks.tracks}))
     return out
 
 
-def appearances(frames: list[tuple[np.ndarray, np.ndarray, Truth]]) -> list[tuple[int, int, int]]:
+def appearances(frames: list[tuple[np.ndarray, Any, Truth]]) -> list[tuple[int, int, int]]:
     """(person, first, last frame) of each stay in the field of view of at least
     :data:`SHORTEST` frames: his box off the image's sides."""
     width = frames[0][0].shape[1]
     inside = [
-        {i for i, (box, _) in people.items() if box.u > 0 and box.u + box.width < width}
-        for _, _, people in frames
+        {
+            i
+            for i, t in truth.items()
+            if t.label == "person" and t.box is not None and 0 < t.box.u < width - t.box.width
+        }
+        for _, _, truth in frames
     ]
     out = []
     for person in sorted(set().union(*inside)):
@@ -145,8 +155,8 @@ def _track(
     """One scheme in one condition over one stay: the overlap in each frame after the
     first, and the seconds the tracker spent."""
     person, first, last = stay
-    image, background, people = frames[first]
-    ellipse = people[person][1]
+    image, background, truth = frames[first]
+    ellipse = truth[person].ellipse
     # the truth's ellipse is the seed's state already (eq. 2)
     start = np.array([ellipse.u, ellipse.v, ellipse.scale_x, ellipse.scale_y, ellipse.skew])
     counts = [HS_BINS**2, 2]
@@ -163,10 +173,11 @@ def _track(
         tracker.predict()
         states.append(tracker.update(features))
     spent = time.perf_counter() - began
-    overlaps = [
-        overlap(state, people[person][0], image.shape[:2])
-        for state, (image, _, people) in zip(states, frames[first + 1 : last + 1], strict=True)
-    ]
+    overlaps = []
+    for state, (image, _, truth) in zip(states, frames[first + 1 : last + 1], strict=True):
+        box = truth[person].box
+        assert box is not None  # a person in view has his box
+        overlaps.append(overlap(state, box, image.shape[:2]))
     return overlaps, spent
 
 
@@ -183,7 +194,7 @@ class Runs:
 def _sequence(name: str) -> Runs:
     """Every scheme in every condition over the stays of one sequence, rendered once."""
     case = next(s for s in tracking_set() if s.name == name)
-    frames = _frames(case.scenario, case.name)
+    frames = render(case.scenario, case.name)
     stays = appearances(frames)
     person, first, _ = stays[0]
     for scheme in SCHEMES | TIMED_ONLY:  # compiles (or loads) the kernels before the timing

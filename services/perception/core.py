@@ -1,14 +1,14 @@
 """Deictic gesture recognition, frame by frame (seed Fig. 2, lines 7374–7550).
 
-Skin-colour segmentation finds the face and the hands (:mod:`.skin`); each hand is tracked
-by a constant-acceleration Kalman filter (:mod:`.hands`); the trajectory of each track —
-its speed and change of direction per frame — goes to a condensation-based trajectory
-recogniser (:mod:`.pointing`), whose context area holds the known objects as the image
-shows them.  A recognised pointing gesture is held while the hand stays where it
-stopped; :class:`Perception` reports it with the hand's image position, the pointing
-direction in the image and, lifted by the time-of-flight points, the hand's position and
-the pointing ray in the world (from the head through the hand), and the object pointed
-at when one is known.
+Skin-colour segmentation finds the face, with its gaze class, and the hands
+(:mod:`.skin`); each hand is tracked by a constant-acceleration Kalman filter
+(:mod:`.hands`); the trajectory of each track — its speed and change of direction per
+frame — goes to a condensation-based trajectory recogniser (:mod:`.pointing`), whose
+context area holds the known objects as the image shows them. A recognised pointing
+gesture is held while the hand stays where it stopped; :class:`Perception` reports it
+with the hand's image position, the pointing direction in the image and, lifted by the
+time-of-flight points, the hand's position and the pointing ray in the world (from the
+head through the hand), and the object pointed at when one is known.
 
 A hand counts as pointing only when it is raised (above three face heights below the
 face): a hand lowered back to rest draws the same speed profile as one raised to point.
@@ -23,10 +23,10 @@ from numpy.typing import NDArray
 
 from common.imaging import Box, Image, View
 from common.messages.geometry import Box2, Point2, Vec3
-from common.messages.perception import FaceEntry, Gesture, HandEntry, Target
+from common.messages.perception import FaceEntry, Gaze, Gesture, HandEntry, Target
 from services.perception.hands import HandTracker
 from services.perception.pointing import Recognition, TrajectoryRecognizer
-from services.perception.skin import Blob, SkinSegmenter, face_and_hands
+from services.perception.skin import Blob, SkinSegmenter, face_and_hands, gaze_of
 
 Vector = NDArray[np.float64]
 
@@ -90,14 +90,15 @@ class Perception:
         known objects and their world positions, for the context area."""
         dt = 1.0 / FRAME_RATE if self.stamp is None or stamp <= self.stamp else stamp - self.stamp
         self.stamp = stamp
-        face, hands = face_and_hands(self.segmenter.blobs(image))
+        skin = self.segmenter.transform(image)
+        face, hands = face_and_hands(self.segmenter.blobs_of(skin))
         self._follow(hands, dt)
         known = _in_image(objects or [], view)
         gesture = Gesture(stamp=stamp, frame="world", kind="none", confidence=0.0, person=0)
         for track in self.tracks:
             if self._trajectory(track, face, known, dt * FRAME_RATE) is not None:
                 gesture = self._gesture(stamp, track, face, view)
-        faces = [_face(face, view)] if face is not None else []
+        faces = [_face(face, gaze_of(skin, face), view)] if face is not None else []
         return Seen(
             faces, [_hand(t, face, view) for t in self.tracks if t.tracker.missed == 0], gesture
         )
@@ -232,11 +233,11 @@ def _in_camera(view: View | None, box: Box) -> Vec3 | None:
     return Vec3.of(to_camera[:3, :3] @ position + to_camera[:3, 3])
 
 
-def _face(face: Blob, view: View | None) -> FaceEntry:
+def _face(face: Blob, gaze: Gaze, view: View | None) -> FaceEntry:
     return FaceEntry(
         id=0,
         confidence=1.0,
-        gaze="unknown",
+        gaze=gaze,
         box=_box2(face.box),
         position=_in_camera(view, face.box),
     )

@@ -17,8 +17,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from common.imaging import Box, hsi
+from common.messages.perception import Gaze
 
 Image = NDArray[np.uint8]
 Mask = NDArray[np.bool_]
@@ -71,10 +73,14 @@ class SkinSegmenter:
 
     def blobs(self, bgr: Image) -> list[Blob]:
         """The skin blobs of an image, largest first."""
+        return self.blobs_of(self.transform(bgr))
+
+    def blobs_of(self, skin: Mask) -> list[Blob]:
+        """The blobs of a skin map (:meth:`transform`), largest first."""
         count, _, stats, centroids = cv2.connectedComponentsWithStats(
-            self.transform(bgr).astype(np.uint8), connectivity=8
+            skin.astype(np.uint8), connectivity=8
         )
-        height, width = bgr.shape[:2]
+        height, width = skin.shape[:2]
         out = [
             Blob(
                 Box(*(int(x) for x in stats[k][:4])),
@@ -126,3 +132,40 @@ def face_and_hands(blobs: list[Blob], reach: float = 6.0) -> tuple[Blob | None, 
         and b.centre[1] <= face.box.v + 8 * max(face.box.height, 1)
     ]
     return face, hands[:2]
+
+
+#: The features' offset from the head's axis (in half widths) beyond which a face is
+#: turned: 98 % of the simulated faces turned less than 20° to the camera keep within it.
+GAZE_TURN = 0.25
+
+
+def gaze_offset(skin: Mask, face: Blob) -> float | None:
+    """Where the face's features (eyes, brows, mouth: the holes in its skin) lie across it,
+    measured from the axis of the head (the middle of the neck, the blob's lowest fifth,
+    which does not move as the head turns) in half widths of the blob; None when it shows
+    no features."""
+    b = face.box
+    region = skin[b.v : b.v + b.height, b.u : b.u + b.width]
+    holes = ndimage.binary_fill_holes(region) & ~region
+    neck = region[-max(b.height // 5, 1) :]
+    if np.count_nonzero(holes) < 2 or not neck.any():
+        return None
+    columns = np.arange(b.width)
+    axis = float(np.average(columns, weights=neck.sum(axis=0)))
+    features = float(np.average(columns, weights=holes.sum(axis=0)))
+    return (features - axis) / max(b.width / 2, 1.0)
+
+
+def gaze_of(skin: Mask, face: Blob, turned: float = GAZE_TURN) -> Gaze:
+    """The face's horizontal gaze class (BIRON's face detector tells faces turned 0–80°
+    apart, seed lines 4335–4340): facing the camera its features sit in the middle of
+    its skin; turned, they move towards the side it turns to (the near cheek widens, the
+    far one goes behind the head); ``left`` and ``right`` are the person's own, so a
+    face turned to its left shows its features to the image's right.  Skin without
+    features is a head seen from the side or behind: ``away``."""
+    offset = gaze_offset(skin, face)
+    if offset is None:
+        return "away"
+    if abs(offset) <= turned:
+        return "toward"
+    return "left" if offset > 0 else "right"

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import itertools
 import signal
 import subprocess
 import sys
@@ -134,20 +133,14 @@ def test_record_info_and_play_carry_the_same_bytes_in_the_same_order(start_syste
         result = hri(played, "play", str(file))
         assert result.returncode == 0, result.stderr
         wait_for(lambda: len(heard.keys()) == len(messages), timeout=10)
-        gaps = [
-            round((b.log_time_ns - a.log_time_ns) / 1e6, 2) for a, b in itertools.pairwise(messages)
-        ]
-        # each key's documents come byte for byte in their order; across keys, a small
-        # document may overtake a point cloud sent a millisecond before it (Zenoh queues
-        # streams and commands apart), never one recorded further apart
+        # each key's documents come byte for byte in their order.  Across keys Zenoh
+        # keeps no order: a command (reliable) may overtake a point cloud (a stream, 317 KB
+        # in fragments) sent tens of milliseconds before it on a loaded machine; the
+        # player's schedule (due times are the recorded times) is tested in test_recording
         for key in {m.key for m in messages}:
             assert [d for k, d in heard.got if k == key] == [
                 m.data for m in messages if m.key == key
             ]
-        arrival = {(m.key, m.data): heard.got.index((m.key, m.data)) for m in messages}
-        for (a, b), gap in zip(itertools.pairwise(messages), gaps, strict=True):
-            if arrival[a.key, a.data] > arrival[b.key, b.data]:
-                assert gap < 5.0, f"recorded gaps (ms): {gaps}; heard {heard.keys()}"
     assert b"played 9 documents" in result.stderr
 
 

@@ -1,4 +1,5 @@
-"""Skin-colour segmentation on the simulated world: the blobs are the face and the hands."""
+"""Skin-colour segmentation on the simulated world: the blobs are the face and the hands, and
+the face's gaze class is the truth's."""
 
 from __future__ import annotations
 
@@ -10,9 +11,11 @@ import numpy as np
 import pytest
 
 from common.imaging import Box
-from services.perception.skin import Blob, SkinSegmenter, face_and_hands
+from services.perception.skin import Blob, SkinSegmenter, face_and_hands, gaze_of
 from services.sensors.__main__ import DEFAULT_SCENARIO, load_scenario
 from services.sensors.core import World
+from services.sensors.datasets import tracking_set
+from services.sensors.scenario import parse_scenario
 
 BRITTA = Path("deploy/scenarios/britta-blue-cups.toml")
 #: Anna coming in, nearer, pointing, idle; Britta idle and pointing.
@@ -140,3 +143,24 @@ def test_a_skin_blob_shaped_or_placed_unlike_a_face_is_no_face(rows, columns, wh
     (patch,) = [b for b in blobs if inside(b.box, columns.start + 1, rows.start + 1)]
     assert patch.area > face.area, why
     assert face_and_hands(blobs)[0] == face, why
+
+
+def test_the_gaze_class_of_the_face_agrees_with_the_truth():
+    # Anna facing the robot; a walker crossing the view (his head from the side) and
+    # waving to the robot halfway; two people crossing each other
+    seen = [camera(DEFAULT_SCENARIO, t) for t in (2.0, 9.5, 14.0)]
+    for name in ("tracking-clutter-0", "tracking-two-people-0"):
+        case = next(s for s in tracking_set() if s.name == name)
+        crossing = World(parse_scenario(case.scenario, case.name))
+        seen += [dict(crossing.camera(k / 15)) for k in range(0, 240, 6)]
+    agree, classes = [], set()
+    for frame in seen:
+        pixels, truth = frame["camera"].pixels.to_numpy(), frame["truth/faces"].faces
+        skin = SEGMENTER.transform(pixels)
+        face, _ = face_and_hands(SEGMENTER.blobs_of(skin))
+        if face is None or len(truth) != 1:
+            continue
+        classes.add(truth[0].gaze)
+        agree.append(gaze_of(skin, face) == truth[0].gaze)
+    assert {"toward", "away"} <= classes and len(agree) >= 20
+    assert np.mean(agree) > 0.8, agree
