@@ -251,6 +251,8 @@ class PersonEntry(XmlModel):
         Walking rather than standing when last seen.
     last_seen : float
         Stamp of the last face assigned, seconds.
+    known : int, optional
+        Who the long-time memory says the person is (stable across departures and runs).
     position : Vec3, optional
         Where the face was last seen, metres, when its depth was known.
     """
@@ -261,6 +263,7 @@ class PersonEntry(XmlModel):
     trusted: bool = attr()
     moving: bool = attr()
     last_seen: float = attr()
+    known: int | None = attr(default=None)
     position: Vec3 | None = element(default=None)
 
 

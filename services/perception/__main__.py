@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from common.bus import Bus
 from common.service import run_service
@@ -13,7 +14,7 @@ from services.perception.speakers import Geometry
 
 def declare(bus: Bus, args: argparse.Namespace) -> None:
     microphones = Geometry(spacing=args.mic_spacing, height=args.mic_height)
-    PerceptionNode(bus, seed=args.seed, microphones=microphones)
+    PerceptionNode(bus, seed=args.seed, microphones=microphones, people=args.people)
 
 
 def _metres(text: str) -> float:
@@ -35,6 +36,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--mic-height", type=_metres, default=1.2, help="metres, the microphones' height (1.2)"
+    )
+    parser.add_argument(
+        "--people",
+        type=Path,
+        default=None,
+        help="the file of the long-time person memory: who is known, and their measures "
+        "(default: none, nobody is kept across runs)",
     )
     return run_service("perception", declare, argv, parser=parser)
 

@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 
 from common.messages.perception import FaceEntry
 from common.messages.sensors import CameraInfo
+from services.perception.identities import LongTimeMemory
 from services.perception.speakers import Geometry
 
 Vector = NDArray[np.float64]
@@ -75,10 +76,12 @@ class View:
 
 @dataclass(frozen=True)
 class Percept:
-    """A face seen in one frame: its direction and, when the depth is known, its place."""
+    """A face seen in one frame: its direction, its place when the depth is known, and its
+    measures for the long-time memory (:func:`~services.perception.identities.looks_of`)."""
 
     azimuth: float
     position: Vector | None = None
+    looks: Vector | None = None
 
 
 def view_of_camera(camera: CameraInfo) -> View:
@@ -352,6 +355,7 @@ class Person:
     since: float  # stamp the current state began
     state: Anchor = Anchor.GROUNDED
     trusted: bool = False  # their voice was validated by their face
+    known: int | None = None  # who the long-time memory says they are
     speed: float = 0.0  # m/s, over the last ``window`` seconds
     moving: bool = False  # faster than walking pace
     track: deque[tuple[float, Percept]] = field(default_factory=deque, repr=False)
@@ -460,22 +464,28 @@ class PersonMemory:
 
 
 class PersonAttention:
-    """Voice validation, person memory and where to turn the head, frame by frame.
+    """Voice validation, person memory and where to turn the head, frame by frame; the
+    long-time memory names each person seen whose face carries its measures.
 
     Attributes
     ----------
     validator : VoiceValidator
     memory : PersonMemory
     policy : HeadPolicy
+    identities : LongTimeMemory
     """
 
     def __init__(
-        self, settings: Settings | None = None, microphones: Geometry | None = None
+        self,
+        settings: Settings | None = None,
+        microphones: Geometry | None = None,
+        identities: LongTimeMemory | None = None,
     ) -> None:
         self.settings = settings or Settings()
         self.validator = VoiceValidator(self.settings, microphones)
         self.memory = PersonMemory(self.settings)
         self.policy = HeadPolicy(self.settings)
+        self.identities = identities or LongTimeMemory()
 
     def hear(self, stamp: float, azimuths: Sequence[float]) -> list[Source]:
         """The followed source of each azimuth of one audio chunk."""
@@ -492,6 +502,12 @@ class PersonAttention:
         self.validator.see(view, faces)
         voices = [src.face for src in self.validator.trusted() if src.face is not None]
         self.memory.update(stamp, view, faces, voices)
+        for person in self.memory.persons_:  # the long-time memory: who each one seen is
+            looks = person.track[-1][1].looks if person.seen == stamp else None
+            if looks is not None:
+                person.known = self.identities.observe(person.id, looks) or person.known
+        for person in self.memory.forgotten_:
+            self.identities.forget(person.id)
         return self.policy.look(stamp, self.validator.sources_, view) if head_free else None
 
     def person_at(self, azimuth: float) -> Person | None:

@@ -55,11 +55,12 @@ class Track:
 
 @dataclass
 class Seen:
-    """What one frame shows: the face, the hands and the gesture."""
+    """What one frame shows: the face, the hands and the gesture, and its skin map."""
 
     faces: list[FaceEntry]
     hands: list[HandEntry]
     gesture: Gesture
+    skin: NDArray[np.bool_]
 
 
 @dataclass
@@ -99,9 +100,8 @@ class Perception:
             if self._trajectory(track, face, known, dt * FRAME_RATE) is not None:
                 gesture = self._gesture(stamp, track, face, view)
         faces = [_face(face, gaze_of(skin, face), view)] if face is not None else []
-        return Seen(
-            faces, [_hand(t, face, view) for t in self.tracks if t.tracker.missed == 0], gesture
-        )
+        hands_seen = [_hand(t, face, view) for t in self.tracks if t.tracker.missed == 0]
+        return Seen(faces, hands_seen, gesture, skin)
 
     def _follow(self, blobs: list[Blob], dt: float) -> None:
         """Predict every track, give each the nearest blob in its gate, start new ones."""

@@ -14,13 +14,18 @@ Each chunk of stereo audio (``sensors/audio``) goes through the speaker localisa
 (Speakers) with where their voice validation stands.  Each image's faces, placed in the
 world by the camera's pose, move the voice validation and the person memory on
 (:mod:`~services.perception.attention`); the memory goes out on ``perception/persons``
-(Persons).  While the OAS is idle (``oas/state`` ObjAlert), a sound not yet judged out of
+(Persons), each person with who the long-time memory says he is
+(:mod:`~services.perception.identities`; kept in the file given, ``--people``).  While
+the OAS is idle (``oas/state`` ObjAlert), a sound not yet judged out of
 view turns the head there (``sensors/camera/command``).
 """
 
 from __future__ import annotations
 
+import json
 import logging
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -54,6 +59,7 @@ from services.perception.attention import (
     view_of_camera,
 )
 from services.perception.core import Perception
+from services.perception.identities import LongTimeMemory, looks_of
 from services.perception.person_tracking import PersonTracker
 from services.perception.speakers import Geometry, SpeakerLocalizer
 
@@ -69,6 +75,7 @@ class PerceptionNode:
         seed: int = 0,
         microphones: Geometry | None = None,
         attention: Settings | None = None,
+        people: Path | None = None,
     ) -> None:
         kernel.warm_up()  # before the service says it is ready: its first frames are on time
         self.bus = bus
@@ -91,7 +98,10 @@ class PerceptionNode:
         bus.subscribe(bus.key("scene_model", "event", "*"), SceneEvent, self.on_scene, stream=False)
         self.localizer = SpeakerLocalizer(microphones or Geometry())
         self.speakers = bus.publisher(bus.own("speakers"), stream=True)
-        self.attention = PersonAttention(attention, self.localizer.geometry)
+        self.people_file = people
+        self.attention = PersonAttention(
+            attention, self.localizer.geometry, self._load_people(people)
+        )
         self.persons = bus.publisher(bus.own("persons"), stream=True)
         self.head = bus.publisher(bus.key("sensors", "camera", "command"), stream=False)
         #: Whether the head is ours to turn: not while the OAS attends to an object.
@@ -167,7 +177,7 @@ class PerceptionNode:
         self.out["gesture"].put(seen.gesture)
         self._track(image.stamp, pixels, seen.faces)
         if camera is not None and camera.pose is not None:
-            self._attend(image.stamp, camera, seen.faces)
+            self._attend(image.stamp, camera, seen.faces, pixels, seen.skin)
 
     def _track(self, stamp: float, pixels: np.ndarray, faces: list[FaceEntry]) -> None:
         """The people in view as kernel-tracked ellipses."""
@@ -191,10 +201,26 @@ class PerceptionNode:
             )
         self.out["tracks"].put(Track2D(stamp=stamp, frame="camera", tracks=out))
 
-    def _attend(self, stamp: float, camera: CameraInfo, faces: list[FaceEntry]) -> None:
-        """Person attention by the faces of one frame, in the world."""
+    def _attend(
+        self,
+        stamp: float,
+        camera: CameraInfo,
+        faces: list[FaceEntry],
+        pixels: np.ndarray,
+        skin: np.ndarray,
+    ) -> None:
+        """Person attention by the faces of one frame, in the world; each face with its
+        measures for the long-time memory (its width and height when its depth is known)."""
         view = view_of_camera(camera)
-        percepts = [percept_of(camera, face) for face in faces]
+        percepts = []
+        for face in faces:
+            percept = percept_of(camera, face)
+            depth = face.position.z if face.position is not None else None
+            width = None if depth is None else face.box.width * depth / camera.fx
+            height = None if percept.position is None else float(percept.position[2])
+            looks = looks_of(pixels, skin, face.box, height, width)
+            percepts.append(replace(percept, looks=looks))
+        known = len(self.attention.identities.known_)
         target = self.attention.see(stamp, view, percepts, head_free=self.head_free)
         if target is not None and camera.pan is not None:  # a camera on a pan-tilt head
             pan, tilt = pan_towards(camera, target), camera.tilt or 0.0
@@ -209,12 +235,40 @@ class PerceptionNode:
                 trusted=p.trusted,
                 moving=p.moving,
                 last_seen=p.seen,
+                known=p.known,
                 position=None if p.position is None else Vec3.of(p.position.round(3)),
             )
             for p in memory.persons_
         ]
+        if len(self.attention.identities.known_) > known:
+            self._keep_people()
         forgotten = [ForgottenEntry(id=p.id) for p in memory.forgotten_]
         self.persons.put(Persons(stamp=stamp, frame="world", persons=entries, forgotten=forgotten))
+
+    def _load_people(self, path: Path | None) -> LongTimeMemory:
+        """The long-time memory kept in ``path``; an empty one if there is none yet.  A
+        file that is not one is left as it is (and not written): the memory starts empty."""
+        if path is None or not path.exists():
+            return LongTimeMemory()
+        try:
+            return LongTimeMemory.from_dict(json.loads(path.read_text()))
+        except (OSError, ValueError) as exc:
+            log.error("%s is no long-time memory (%s): starting with nobody known, "
+                      "and leaving the file as it is", path, exc)  # fmt: skip
+            self.people_file = None
+            return LongTimeMemory()
+
+    def _keep_people(self) -> None:
+        """Write the long-time memory to its file (whole, by a rename: never half)."""
+        if self.people_file is None:
+            return
+        part = self.people_file.with_suffix(".part")
+        try:
+            self.people_file.parent.mkdir(parents=True, exist_ok=True)
+            part.write_text(json.dumps(self.attention.identities.to_dict(), indent=1))
+            part.replace(self.people_file)
+        except OSError as exc:
+            log.error("could not keep the long-time memory in %s: %s", self.people_file, exc)
 
     def on_audio(self, chunk: AudioChunk) -> None:
         samples = chunk.samples.to_numpy()

@@ -3,15 +3,21 @@ people tracked in the simulated world's images."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
 from common.arrays import Array
+from common.messages import encode
 from common.messages.error import Error
-from common.messages.perception import Persons, Speakers, Track2D
-from common.messages.sensors import AudioChunk
+from common.messages.geometry import Box2
+from common.messages.perception import Face, Persons, Speakers, Track2D
+from common.messages.sensors import AudioChunk, CameraInfo, Image
 from services.perception.kernel_tracking import overlap
 from services.sensors import audio
+from services.sensors.__main__ import DEFAULT_SCENARIO, load_scenario
+from services.sensors.core import World
 from tests.conftest import ROOT, WORLD, System, service_table, spinning, wait_for
 from tests.integration.test_sensors import Collector
 
@@ -71,9 +77,8 @@ def test_speakers_come_from_the_audio_and_bad_chunks_give_an_error(perception):
         assert not speaker.voice  # no camera, no face: not validated as a voice
 
 
-# The seed's Fig. 8: Anna stands in the camera's view and says hello after 8 s (perception
-# is up by then); Bert, 55° to the left and out of the view (±25°), calls the robot after
-# 12 s.
+# The seed's Fig. 8: Anna stands in the camera's view and says hello after 8 s; Bert, 55°
+# to the left and out of the view (±25°), calls the robot after 12 s.
 SCENARIO = f"""base = "{ROOT / "deploy" / "scenarios" / "default.toml"}"
 name = "anna-in-view-bert-beside"
 duration = 60.0
@@ -121,10 +126,12 @@ def world(tmp_path_factory):
     folder = tmp_path_factory.mktemp("attention")
     scenario = folder / "attention.toml"
     scenario.write_text(SCENARIO)
+    # perception first: the world's clock starts when the sensors do, and the scenario's
+    # times assume perception is listening by then (on a loaded machine it takes seconds)
     system = System(
         folder,
-        service_table("sensors", "services.sensors", "--scenario", str(scenario))
-        + service_table("perception", "services.perception"),
+        service_table("perception", "services.perception", "--people", str(folder / "people.json"))
+        + service_table("sensors", "services.sensors", "--scenario", str(scenario)),
     )
     probe = system.client("probe")
     wait_for(lambda: {"sensors", "perception"} <= probe.alive(), timeout=60)
@@ -176,6 +183,10 @@ def test_a_call_from_out_of_view_turns_the_head_and_the_memory_keeps_the_first_p
     assert set(by_state) == {"memorized", "grounded"}
     anna_kept, bert_seen = by_state["memorized"], by_state["grounded"]
     assert anna_kept.id == trusted[0].person and anna_kept.trusted
+    # the long-time memory knows who she is, and keeps it in its file
+    assert anna_kept.known is not None
+    kept = json.loads((world.file.parent / "people.json").read_text())["known"]
+    assert anna_kept.known in [k["id"] for k in kept]
     assert np.degrees(anna_kept.azimuth) == pytest.approx(-8.5, abs=4.0)
     assert np.hypot(anna_kept.position.x - 2.0, anna_kept.position.y + 0.3) < 0.4
     assert bert_seen.trusted and not bert_seen.moving
@@ -214,3 +225,48 @@ def test_the_people_in_view_are_tracked_as_ellipses_on_their_bodies(world):
     assert len(on_a_person) >= 20
     assert np.mean(on_a_person) > 0.7, on_a_person
     assert all(t.label == "person" and 0 <= t.confidence <= 1 for d, _ in pairs for t in d.tracks)
+
+
+def _frame(t: float, stamp: float) -> tuple[Image, CameraInfo, Box2]:
+    """Anna facing the robot in the default world at ``t``, stamped ``stamp``: the image,
+    its calibration and her face's box."""
+    seen = dict(World(load_scenario(DEFAULT_SCENARIO)).camera(t))
+    image, info, faces = seen["camera"], seen["camera/info"], seen["truth/faces"]
+    assert isinstance(image, Image) and isinstance(info, CameraInfo) and isinstance(faces, Face)
+    update = {"stamp": stamp, "source": "tester"}
+    (face,) = faces.faces
+    return image.model_copy(update=update), info.model_copy(update=update), face.box
+
+
+def test_bad_images_give_an_error_and_the_people_are_still_tracked(perception):
+    image, info, face = _frame(9.5, 50.0)
+    good = encode(image)
+    bad = {
+        "wrong size": good.replace(b'width="320"', b'width="300"', 1),
+        "truncated": good[: len(good) // 2],
+        "empty": good.replace(b'width="320" height="240"', b'width="0" height="0"', 1),
+        "grey": good.replace(b'pixel_format="bgr8"', b'pixel_format="mono8"', 1),
+    }
+    with perception.client() as bus:
+        tracks, errors = Collector(), Collector()
+        bus.subscribe(bus.key("perception", "tracks"), Track2D, tracks, stream=False)
+        bus.subscribe(bus.key("perception", "error"), Error, errors, stream=False)
+        camera = bus.publisher(bus.key("sensors", "camera"), stream=False)
+        calibration = bus.publisher(bus.key("sensors", "camera", "info"), stream=False)
+        assert camera.wait_for_subscribers(10)
+        with spinning(bus):
+            for k, payload in enumerate(bad.values()):
+                camera.put_bytes(payload)
+                wait_for(lambda k=k: len(errors.snapshot()) == k + 1, timeout=10)
+            for k in range(5):  # then good frames: Anna's body is tracked from her face
+                frame, frame_info = (x.model_copy(update={"stamp": 51.0 + k / 15})
+                                     for x in (image, info))  # fmt: skip
+                camera.put(frame)
+                calibration.put(frame_info)
+            wait_for(lambda: any(d.tracks for d in tracks.snapshot()), timeout=20)
+        assert bus.errors_sent == 0
+    reasons = [e.reason for e in errors.snapshot()]
+    assert all(e.key == bus.key("sensors", "camera") for e in errors.snapshot())
+    assert "300" in reasons[0] and "mono8" in reasons[3], reasons
+    (track,) = next(d for d in tracks.snapshot() if d.tracks).tracks
+    assert track.label == "person" and track.ellipse.v > face.v + face.height  # her body

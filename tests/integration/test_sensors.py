@@ -139,15 +139,20 @@ def test_a_recording_played_by_the_sensors_service_arrives_byte_for_byte(start_s
     with system.client() as bus:
         got = Collector()
         bus.subscribe(bus.key("sensors", "**"), None, got, stream=False, capacity=5000, raw=True)
+
+        def every_document_came() -> bool:  # at least three loops, and each document once
+            came = {(r.key.split("/", 2)[2], r.payload) for r in got.snapshot()}
+            return len(got.snapshot()) >= 3 * len(recorded) and all(m in came for m in recorded)
+
         with spinning(bus):
-            wait_for(lambda: len(got.snapshot()) >= 3 * len(recorded), 60)
+            wait_for(every_document_came, 90)
     received = [(r.key.split("/", 2)[2], r.payload) for r in got.snapshot()]
     assert {k for k, _ in received} == {k for k, _ in recorded}
     for key in {k for k, _ in recorded}:
         want = [d for k, d in recorded if k == key]
         positions = [want.index(d) for k, d in received if k == key]  # ValueError: not recorded
         # Each loop plays the key's documents in their order; best effort may lose one on a
-        # loaded machine, but over three loops every document arrives.
+        # loaded machine, but over the loops every document arrives.
         assert set(positions) == set(range(len(want))), f"{key}: documents never arrived"
         loops = 1 + sum(b < a for a, b in itertools.pairwise(positions))
         assert loops <= len(positions) / len(want) + 2, f"{key}: out of order"

@@ -1,0 +1,4 @@
+<!-- expect: invalid: unsignedInt -->
+<perception:Persons xmlns:perception="urn:hri:perception:1" stamp="1797000240.2" seq="120" source="perception" frame="world">
+  <person id="5" state="grounded" azimuth="-0.12" trusted="false" moving="false" last_seen="1797000240.2" known="-1"/>
+</perception:Persons>
