@@ -18,6 +18,7 @@ from bench import (
     condensation,
     dialog,
     fusion,
+    gaze,
     kernel,
     playback,
     pointing,
@@ -30,7 +31,7 @@ from bench.report import machine
 
 MODULES = {m.__name__.rsplit(".", 1)[1]: m for m in (
     codec, bus, playback, supervisor, world, scene_model, dialog, pointing, speakers, attention,
-    kernel, condensation, fusion, activity)}  # fmt: skip
+    gaze, kernel, condensation, fusion, activity)}  # fmt: skip
 
 
 def main(names: list[str]) -> None:

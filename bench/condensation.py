@@ -31,13 +31,14 @@ from services.perception.condensation import (
     ParticleTracker,
     frame_of,
 )
-from services.perception.skin import FACE_SHAPE, SkinSegmenter
+from services.perception.person_tracking import Settings as PersonSettings
+from services.perception.skin import SkinSegmenter, face_shaped
 from services.sensors.datasets import tracking_set
 
 PARTICLES = 200
 #: The centre of what a range follows from a face blob's centre, in face heights: a
-#: head's is above it (the hair), a person's 1.95 below (as perception's person tracks).
-OFFSET = {"head": -0.2, "person": 1.95}
+#: head's is above it (the hair), a person's below (as perception's person tracks).
+OFFSET = {"head": -0.2, "person": PersonSettings().below}
 
 
 @dataclass
@@ -53,11 +54,8 @@ class Runs:
 
 def detections(image: np.ndarray, target: str, segmenter: SkinSegmenter) -> list[Detection]:
     """The frame's face-shaped skin blobs as the importance function's components."""
-    low, high = FACE_SHAPE
     out = []
-    for blob in segmenter.blobs(image):
-        if blob.cut or not low <= blob.box.height / max(blob.box.width, 1) <= high:
-            continue
+    for blob in filter(face_shaped, segmenter.blobs(image)):
         height = blob.box.height
         out.append(Detection(blob.centre[0], blob.centre[1], offset=(0.0, OFFSET[target] * height),
                              spread=(0.15 * height, 0.25 * height)))  # fmt: skip

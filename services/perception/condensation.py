@@ -30,7 +30,7 @@ long range (monitoring: motion and colour).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -38,6 +38,8 @@ import cv2
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
+
+from services.perception.kernel_tracking import systematic
 
 Array = NDArray[np.float64]
 Image = NDArray[np.uint8]
@@ -418,7 +420,7 @@ class ParticleTracker:
     def update(self, frame: Frame, detections: Sequence[Detection] = ()) -> Array:
         """Resample, draw from the strategy's mixture, weight by the cues, estimate."""
         n = len(self.particles_)
-        chosen = _systematic(self.weights_, self.rng)
+        chosen = systematic(self.weights_, self.rng)
         before, before_models = self.particles_[chosen], self.models_[chosen]
         # each particle's next model from its row of T (eq. 3's first draw)
         rows = np.cumsum(self.transitions[before_models], axis=1)
@@ -525,12 +527,6 @@ def _mixture_density(positions: Array, detections: Sequence[Detection]) -> Array
     return _gaussian_mixture(positions, centres, np.array([d.spread for d in detections]))
 
 
-def _systematic(weights: Array, rng: np.random.Generator) -> NDArray[np.intp]:
-    n = len(weights)
-    positions = (rng.random() + np.arange(n)) / n
-    return np.minimum(np.searchsorted(np.cumsum(weights), positions), n - 1)
-
-
 @dataclass(frozen=True)
 class Range:
     """An interaction range of the LAAS evaluation: what the target is and which cues
@@ -541,12 +537,12 @@ class Range:
 
     def make_cues(self) -> list[Cue]:
         """Fresh cues of this range (their references are fitted per target)."""
-        made: dict[str, Cue] = {
-            "shape": ShapeCue(),
-            "colour": ColourCue(patches=PATCHES[self.target]),
-            "motion": MotionCue(),
+        made: dict[str, Callable[[], Cue]] = {
+            "shape": ShapeCue,
+            "colour": lambda: ColourCue(patches=PATCHES[self.target]),
+            "motion": MotionCue,
         }
-        return [made[name] for name in self.cues]
+        return [made[name]() for name in self.cues]
 
 
 #: Colour patches per target, in template units: a head is its face with the clothes

@@ -142,7 +142,7 @@ class LongTimeMemory:
         if identity is None:
             identity = self._vote(person, looks)
         else:
-            next(k for k in self.known_ if k.id == identity).looks.append(looks)
+            self._known(identity).looks.append(looks)
         return identity
 
     def forget(self, person: int) -> None:
@@ -166,10 +166,13 @@ class LongTimeMemory:
             leader = max((k.id for k in self.known_), default=0) + 1
             self.known_.append(Known(leader, deque(measured, maxlen=s.kept)))
         else:
-            next(k for k in self.known_ if k.id == leader).looks.extend(measured)
+            self._known(leader).looks.extend(measured)
         self.identities_[person] = leader
         del self._votes[person]
         return leader
+
+    def _known(self, identity: int) -> Known:
+        return next(k for k in self.known_ if k.id == identity)
 
     def to_dict(self) -> dict[str, Any]:
         """Who is known, and the mean of each of his measures (None where never measured)."""

@@ -337,7 +337,7 @@ class BootstrapParticleFilter:
     def _resample(self) -> None:
         """Systematic resampling once the effective number of particles is below half."""
         if 1.0 / np.sum(self.weights_**2) < len(self.weights_) / 2:
-            chosen = _systematic(self.weights_, self.rng)
+            chosen = systematic(self.weights_, self.rng)
             self.particles_ = self.particles_[chosen]
             self.weights_ = np.full(len(chosen), 1.0 / len(chosen))
 
@@ -446,7 +446,7 @@ def _valid(states: Array, least: float = 1.0) -> Array:
     return out
 
 
-def _systematic(weights: Array, rng: np.random.Generator) -> NDArray[np.intp]:
+def systematic(weights: Array, rng: np.random.Generator) -> NDArray[np.intp]:
     """Systematic resampling: N evenly spaced draws from the weights' cumulative sum."""
     n = len(weights)
     positions = (rng.random() + np.arange(n)) / n

@@ -104,6 +104,13 @@ class SkinSegmenter:
 FACE_SHAPE = (0.8, 2.5)
 
 
+def face_shaped(blob: Blob) -> bool:
+    """Whether a blob can be a face: of a face's shape (:data:`FACE_SHAPE`) and not cut by
+    the image's edge."""
+    low, high = FACE_SHAPE
+    return not blob.cut and low <= blob.box.height / max(blob.box.width, 1) <= high
+
+
 def face_and_hands(blobs: list[Blob], reach: float = 6.0) -> tuple[Blob | None, list[Blob]]:
     """The face and up to two hands among the skin blobs.
 
@@ -115,8 +122,7 @@ def face_and_hands(blobs: list[Blob], reach: float = 6.0) -> tuple[Blob | None, 
     least a tenth of its size.  Without a face there are no hands: a skin-coloured speck
     on the table has no arm.
     """
-    low, high = FACE_SHAPE
-    faces = [b for b in blobs if not b.cut and low <= b.box.height / max(b.box.width, 1) <= high]
+    faces = [b for b in blobs if face_shaped(b)]
     if not faces:
         return None, []
     large = [b for b in faces if b.area >= 0.8 * faces[0].area]
@@ -135,7 +141,7 @@ def face_and_hands(blobs: list[Blob], reach: float = 6.0) -> tuple[Blob | None, 
 
 
 #: The features' offset from the head's axis (in half widths) beyond which a face is
-#: turned: 98 % of the simulated faces turned less than 20° to the camera keep within it.
+#: turned: 98 % of the simulated faces turned less than 20° keep within it (bench/gaze.py).
 GAZE_TURN = 0.25
 
 

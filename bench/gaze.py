@@ -1,0 +1,67 @@
+"""Gaze classes of the faces: ours against the simulated world's truth.
+
+The faces perception finds (:func:`services.perception.skin.face_and_hands`) in every 4th
+frame of the tracking set's clutter, sudden-motion, two-people and close-head sequences,
+each matched to the truth's face within 15 pixels, classed by
+:func:`services.perception.skin.gaze_of`; the truth's classes are by the angle between
+the face's direction and the way to the camera (under 20°: toward; over 75°: away).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from bench.report import table
+from common.messages.perception import Face
+from common.messages.sensors import Image
+from services.perception.skin import SkinSegmenter, face_and_hands, gaze_of
+from services.sensors.core import World
+from services.sensors.datasets import tracking_set
+from services.sensors.scenario import parse_scenario
+
+CONDITIONS = ("clutter", "sudden-motion", "two-people", "close-head")
+CLASSES = ("toward", "left", "right", "away")
+
+
+def confusion() -> Counter[tuple[str, str]]:
+    """(truth, ours) for every face found."""
+    segmenter = SkinSegmenter()
+    out: Counter[tuple[str, str]] = Counter()
+    for case in tracking_set():
+        if case.labels["condition"] not in CONDITIONS:
+            continue
+        world = World(parse_scenario(case.scenario, case.name))
+        for k in range(0, int(world.duration * 15), 4):
+            seen = dict(world.camera(k / 15))
+            image, faces = seen["camera"], seen["truth/faces"]
+            assert isinstance(image, Image) and isinstance(faces, Face)
+            pixels, truth = image.pixels.to_numpy(), faces.faces
+            skin = segmenter.transform(pixels)
+            face, _ = face_and_hands(segmenter.blobs_of(skin))
+            if face is None or not truth:
+                continue
+            nearest = min(truth, key=lambda f: abs(f.box.u + f.box.width / 2 - face.centre[0]))
+            if abs(nearest.box.u + nearest.box.width / 2 - face.centre[0]) <= 15:
+                out[nearest.gaze, gaze_of(skin, face)] += 1
+    return out
+
+
+def run() -> str:
+    counts = confusion()
+    total = sum(counts.values())
+    agree = sum(n for (truth, ours), n in counts.items() if truth == ours)
+    rows = [
+        [truth, *(str(counts[truth, ours]) for ours in CLASSES),
+         f"{100 * counts[truth, truth] / max(sum(counts[truth, o] for o in CLASSES), 1):.0f} %"]
+        for truth in CLASSES
+    ]  # fmt: skip
+    return "\n".join([
+        "## Gaze classes (issue 7)\n", __doc__.split("\n\n")[1] + "\n",
+        table(f"Truth (rows) against ours (columns), {total} faces: {100 * agree / total:.0f} % "
+              "agree (the seed gives no per-face rate)",
+              ["truth", *CLASSES, "ours right"], rows),
+    ])  # fmt: skip
+
+
+if __name__ == "__main__":
+    print(run())
