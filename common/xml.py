@@ -97,7 +97,9 @@ def parse(
     # XInclude must name its namespace; only then is the tree searched for it.
     if XINCLUDE_NS.encode() in raw and next(root.iter(f"{{{XINCLUDE_NS}}}*"), None) is not None:
         raise Rejected("hostile", "XInclude elements are not allowed")
-    if _deeper_than(max_depth)(root):
+    # A document with no more "<" than the limit cannot nest deeper than it:
+    # small messages skip the tree walk.
+    if raw.count(b"<") > max_depth and _deeper_than(max_depth)(root):
         raise Rejected("hostile", f"elements nested deeper than {max_depth} levels")
     return root
 

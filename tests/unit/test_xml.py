@@ -69,6 +69,16 @@ def test_depth_limit_boundary():
         parse(nested(17), max_depth=16)
 
 
+def test_depth_limit_holds_for_documents_with_few_tags():
+    # Self-closing elements give the fewest "<" for a depth: the shortcut for
+    # small documents must still see one level too deep.
+    assert parse(b"<a><b><c/></b></a>", max_depth=3) is not None
+    with pytest.raises(Rejected, match="nested deeper than 2"):
+        parse(b"<a><b><c/></b></a>", max_depth=2)
+    with pytest.raises(Rejected, match="nested deeper than 1"):
+        parse(b"<a><b/></a>", max_depth=1)
+
+
 def test_only_bytes_are_parsed():
     with pytest.raises(TypeError, match="bytes"):
         parse("<a/>")  # type: ignore[arg-type]
