@@ -1,7 +1,8 @@
 """Utterance to reply: the whole object pipeline on a real bus, as a user waits for it.
 
-The system runs as ``make up`` runs it (sensors on the ``oas-no-gesture`` world,
-scene model, perception, OAS, dialog, the supervisor between dialog and OAS).  Measured
+The system runs as ``make up`` runs it (sensors on the ``oas-no-gesture`` world at the
+deployed niceness, scene model, perception, OAS, dialog, the supervisor between dialog and
+OAS).  Measured
 in one run:
 
 - "The blue cup is mine": dialog → scene model (nothing known) → supervisor → OAS (input
@@ -20,6 +21,7 @@ from pathlib import Path
 from bench.report import percentile, table
 from common.messages.dialog import Reply, Utterance
 from common.messages.scene import Match, SceneAck, SceneObjects, SceneQuery, SceneWrite
+from services.supervisor.config import load_system
 from tests.conftest import ROOT, System, service_table, wait_for
 
 ROUNDS = 40
@@ -29,9 +31,11 @@ SERVICES = ("sensors", "scene_model", "perception", "oas", "dialog")
 def _system(tmp: Path) -> System:
     scenario = ROOT / "deploy" / "scenarios" / "oas-no-gesture.toml"
     args = {"sensors": ("--scenario", str(scenario)), "scene_model": ("--db", str(tmp / "s.db"))}
-    return System(
-        tmp, "\n".join(service_table(n, f"services.{n}", *args.get(n, ())) for n in SERVICES)
-    )
+    deployed = {s.name: s for s in load_system(ROOT / "deploy" / "system.toml").service}
+    tables = [
+        service_table(n, f"services.{n}", *args.get(n, ()), nice=deployed[n].nice) for n in SERVICES
+    ]
+    return System(tmp, "\n".join(tables))
 
 
 def run() -> str:

@@ -36,6 +36,7 @@ import zenoh
 from common.errors import BusError, BusTimeout, ConfigError, Rejected, RemoteError
 from common.messages import Message, decode, encode
 from common.messages.error import Error
+from common.xml import registry
 
 log = logging.getLogger(__name__)
 
@@ -345,6 +346,9 @@ class Bus:
         self.service = service
         self.clock = clock
         self.session = open_session(config)
+        # every document sent or received is validated: the schemas compile now (15 ms
+        # and more), not on the first document someone waits for
+        registry()
         self.inbox = Inbox()
         self.subscriptions: list[Subscription] = []
         self._token: Any = None

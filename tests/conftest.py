@@ -65,10 +65,11 @@ def spinning(bus: Bus) -> Iterator[None]:
         thread.join(5)
 
 
-def service_table(name: str, module: str, *args: str) -> str:
+def service_table(name: str, module: str, *args: str, nice: int = 0) -> str:
     """A ``[[service]]`` table of a system file."""
     quoted = ", ".join(f'"{a}"' for a in args)
-    return f'[[service]]\nname = "{name}"\nmodule = "{module}"\nargs = [{quoted}]\n'
+    table = f'[[service]]\nname = "{name}"\nmodule = "{module}"\nargs = [{quoted}]\n'
+    return table + (f"nice = {nice}\n" if nice else "")
 
 
 def echo_service(name: str, *extra: str) -> str:

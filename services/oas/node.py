@@ -100,12 +100,15 @@ class Settings:
 
 @dataclass
 class Candidate:
-    """Something the search found: where in the image, which stored object, where in the room."""
+    """Something the search found: where in which image, which stored object, where in the
+    room; a region of an attention map keeps its own pixels (``box``-sized)."""
 
     box: vision.Box
     position: np.ndarray
+    image: np.ndarray
     object: str | None = None
     score: float = 1.0
+    pixels: np.ndarray | None = None
 
 
 @dataclass
@@ -158,6 +161,7 @@ class OasNode:
             bus.key("perception", "gesture"), Gesture, self.on_gesture, stream=True, capacity=16
         )
         bus.every(0.25, self.guard)
+        search.warm_up()
 
     # -- inputs --
 
@@ -356,12 +360,14 @@ class OasNode:
         if len(views) < self.settings.looks:
             self.waiting = again  # the head moved: wait for enough images from where it is
             return
-        looks = []
-        for view in views:
+        looks: list[list[Candidate]] = []
+        for view in reversed(views):  # the newest first: older ones only when these disagree
             found = work(view)
             if found is None:
                 return  # the work fired a trigger of its own
-            looks.append(found)
+            looks.insert(0, found)
+            if search.settled([[c.position for c in look] for look in looks], len(views)):
+                break
         log.info(
             "candidates in the last %d images: %s",
             len(looks),
@@ -427,7 +433,9 @@ class OasNode:
                 measured = search.measure(view, match.box)
                 if search.plausible(measured, view.pose[:3, 3]):
                     assert measured is not None
-                    found.append(Candidate(match.box, measured.position, object_id, match.score))
+                    found.append(
+                        Candidate(match.box, measured.position, view.image, object_id, match.score)
+                    )
         return found
 
     # -- VisAtt: an unknown object, by colour --
@@ -466,7 +474,9 @@ class OasNode:
             measured = search.measure(view, region.box, mask)
             if search.plausible(measured, view.pose[:3, 3]):
                 assert measured is not None
-                found.append(Candidate(region.box, measured.position))
+                found.append(
+                    Candidate(region.box, measured.position, view.image, pixels=region.pixels)
+                )
         return found
 
     # -- ObjAna: the user's cue, or what the chosen region is --
@@ -476,17 +486,17 @@ class OasNode:
         episode = self.machine.episode
         assert s is not None and episode is not None
         if episode.path == "attend":  # the region found becomes an object: view and colour
-            assert s.chosen is not None
-            image = self._view().image
-            height, width = image.shape[:2]
-            box = s.chosen.box
-            pad = 3
-            box = vision.Box(
+            chosen = s.chosen
+            assert chosen is not None and chosen.pixels is not None
+            height, width = chosen.image.shape[:2]
+            box, pad = chosen.box, 3
+            padded = vision.Box(
                 box.u - pad, box.v - pad, box.width + 2 * pad, box.height + 2 * pad
             ).clipped(width, height)
-            s.view = np.ascontiguousarray(box.crop(image))
-            mask = vision.segment(image, box)
-            s.colour = vision.dominant_hsi(image, mask) if mask.any() else None
+            s.view = np.ascontiguousarray(padded.crop(chosen.image))
+            # its colour is that of its own pixels: those of the named colour, or those
+            # GrabCut separated in front of the hand
+            s.colour = vision.dominant_hsi(box.crop(chosen.image), chosen.pixels)
         # on the detection path the user's new cue narrows the search that follows
         self.fire(Trigger.ANALYSED)
 

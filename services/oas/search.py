@@ -167,15 +167,71 @@ def persistent(
     (look, index) of its newest sighting: what stays is an object, what comes for one image
     (a passing person's parallax) or goes for one (a noisy frame) does not count."""
     need = least if least is not None else len(looks) // 2 + 1
+    return sorted(
+        (s for s, count in _sightings(looks, within) if count >= need),
+        key=lambda s: (-s[0], s[1]),
+    )
+
+
+def settled(
+    looks: list[list[Vector]], total: int, within: float = 0.1, least: int | None = None
+) -> bool:
+    """Whether the newest ``looks`` of ``total`` already decide :func:`persistent`: every
+    place they show is seen often enough, or can no longer be, whatever the older looks
+    show, and a place only those show cannot be seen often enough.  Then the older looks
+    need no search (with three looks, when the two newest agree)."""
+    need = least if least is not None else total // 2 + 1
+    remaining = total - len(looks)
+    return remaining < need and all(
+        count >= need or count + remaining < need for _, count in _sightings(looks, within)
+    )
+
+
+def _sightings(looks: list[list[Vector]], within: float) -> list[tuple[tuple[int, int], int]]:
+    """Each place of the looks as (look, index) of its newest sighting, and in how many
+    looks it is seen (within ``within`` metres)."""
     seen: list[tuple[int, int]] = []  # newest sighting of each place, newest look first
     for look in range(len(looks) - 1, -1, -1):
         for index, p in enumerate(looks[look]):
             if not any(np.linalg.norm(p - looks[k][i]) <= within for k, i in seen):
                 seen.append((look, index))
-    count = [
-        sum(any(np.linalg.norm(looks[k][i] - q) <= within for q in look) for look in looks)
-        for k, i in seen
-    ]
-    return sorted(
-        (s for s, c in zip(seen, count, strict=True) if c >= need), key=lambda s: (-s[0], s[1])
-    )
+
+    def count(k: int, i: int) -> int:
+        return sum(any(np.linalg.norm(looks[k][i] - q) <= within for q in look) for look in looks)
+
+    return [((k, i), count(k, i)) for k, i in seen]
+
+
+def warm_up() -> None:
+    """Run each step of a search once, on a small made-up look: a blue box standing
+    before a wall.
+
+    numpy and OpenCV set up much of what a search uses on its first call; the first
+    request took twice as long as the next ones.  The node calls this before it says it
+    is ready, so that the first user waits no longer than the others.
+    """
+    from common.messages.scene import HsiRange
+    from services.oas import vision
+
+    width, height, f = 64, 48, 60.0
+    image = np.full((height, width, 3), 128, np.uint8)
+    image[20:32, 28:38] = (200, 60, 40)  # BGR: blue
+    u, v = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    depth = np.where((u > 28) & (u < 38) & (v > 20) & (v < 32), 1.2, 2.0)
+    points = np.stack([(u - 32) * depth / f, (v - 24) * depth / f, depth], axis=-1)
+    view = View(image, np.eye(4), (f, f, 32.0, 24.0), points.reshape(-1, 3))
+    mask = vision.attention_map(image, HsiRange(h_min=200, h_max=260, s_min=0.3, s_max=1,
+                                                i_min=0.1, i_max=1))  # fmt: skip
+    looks = []
+    for region in vision.regions(mask):
+        measured = measure(view, region.box, mask)
+        plausible(measured, np.zeros(3))
+        vision.dominant_hsi(region.box.crop(image), region.pixels)
+        looks.append([measured.position] if measured is not None else [])
+    box = Box(26, 18, 14, 16)
+    vision.find_template(image, box.crop(image), roi=Box(0, 0, width, height))
+    vision.segment(image, box)
+    place = pointed_at(Pointing(np.zeros(3), np.array([0.0, 0.0, 1.0])), view.points)
+    settled(looks, 2)
+    persistent(looks)
+    choose([p for look in looks for p in look], view, relation="left of", target=place)

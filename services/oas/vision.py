@@ -25,11 +25,12 @@ from common.messages.scene import Hsi, HsiRange
 
 @dataclass(frozen=True)
 class Region:
-    """A connected region of an attention map."""
+    """A connected region of an attention map; ``pixels`` are its own, ``box``-sized."""
 
     box: Box
     area: int
     centroid: tuple[float, float]
+    pixels: Mask
 
 
 def attention_map(bgr: Image, colours: HsiRange, roi: Box | None = None) -> Mask:
@@ -58,16 +59,16 @@ def attention_map(bgr: Image, colours: HsiRange, roi: Box | None = None) -> Mask
 
 def regions(mask: Mask, min_area: int = 12) -> list[Region]:
     """The connected regions of a map of at least ``min_area`` pixels, largest first."""
-    count, _, stats, centroids = cv2.connectedComponentsWithStats(
+    count, labels, stats, centroids = cv2.connectedComponentsWithStats(
         mask.astype(np.uint8), connectivity=8
     )
     out = []
     for k in range(1, count):
         u, v, w, h, area = (int(x) for x in stats[k])
         if area >= min_area:
-            out.append(
-                Region(Box(u, v, w, h), area, (float(centroids[k][0]), float(centroids[k][1])))
-            )
+            box = Box(u, v, w, h)
+            centroid = (float(centroids[k][0]), float(centroids[k][1]))
+            out.append(Region(box, area, centroid, box.crop(labels) == k))
     return sorted(out, key=lambda r: -r.area)
 
 

@@ -25,6 +25,9 @@ class ServiceSpec(BaseModel):
     module: str = Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
     args: tuple[str, ...] = ()
     env: dict[str, str] = Field(default_factory=dict)
+    nice: int = Field(
+        0, ge=0, le=19, description="lower scheduling priority (Unix niceness added), 0-19"
+    )
 
     @field_validator("module")
     @classmethod

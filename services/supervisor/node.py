@@ -180,6 +180,8 @@ class SupervisorNode:
             }
         )
         command = [sys.executable, "-m", spec.module, *spec.args]
+        if spec.nice:  # nice(1) execs the service: the same pid, every thread at the priority
+            command = ["nice", "-n", str(spec.nice), *command]
         try:
             proc = subprocess.Popen(command, cwd=self.cwd, env=env, process_group=0)
         except OSError as exc:

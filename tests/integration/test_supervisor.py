@@ -42,6 +42,20 @@ def test_starts_services_in_order_and_reports_them_ready(start_system):
             assert psutil.Process(entries[name].pid).parent().pid == system.proc.pid
 
 
+def test_a_service_runs_at_the_niceness_of_its_table(start_system):
+    system = start_system(echo_service("alpha") + "nice = 7\n" + echo_service("beta"))
+    with system.client() as bus:
+        wait_for(lambda: services_in(bus, "ready", "alpha", "beta"), timeout=30)
+        entries = state_of(bus)
+        base = psutil.Process(system.proc.pid).nice()
+        alpha = psutil.Process(entries["alpha"].pid)
+        assert "tests.services.echo" in " ".join(alpha.cmdline())  # nice(1) exec'd it
+        assert {t.id: psutil.Process(t.id).nice() for t in alpha.threads()} == {
+            t.id: base + 7 for t in alpha.threads()
+        }
+        assert psutil.Process(entries["beta"].pid).nice() == base
+
+
 def test_a_killed_service_comes_back_and_the_state_says_so(start_system):
     system = start_system(echo_service("alpha"))
     with system.client() as bus:

@@ -139,3 +139,27 @@ def test_what_most_looks_show_persists():
     assert search.persistent(looks, least=3) == [(2, 1)]
     assert search.persistent([[cup], [cup + 0.02, far]]) == [(1, 0)]  # two looks: both
     assert search.persistent([]) == [] and search.persistent([[cup, ghost]]) == [(0, 0), (0, 1)]
+
+
+def test_two_newest_looks_that_agree_settle_three():
+    cup, ghost = np.array([2.0, 0.3, 0.8]), np.array([3.3, -1.0, 1.4])
+    far = np.array([2.3, 0.8, 0.8])
+    assert search.settled([[cup, far], [far + 0.01, cup - 0.02]], total=3)
+    assert not search.settled([[cup, far], [cup, ghost]], total=3)  # the oldest look decides
+    assert not search.settled([[cup]], total=3)  # one look of three decides nothing
+    assert search.settled([[cup], [ghost], [far]], total=3)  # every look is in
+    assert search.settled([[], []], total=3)  # nothing in both: the oldest cannot add
+
+
+def test_a_settled_search_ends_as_the_whole_one_would():
+    rng = np.random.default_rng(7)
+    places = rng.uniform(-2, 2, size=(5, 3))
+    for _ in range(300):
+        looks = [
+            [p + rng.normal(0, 0.01, 3) for p in places[rng.random(5) < 0.85]] for _ in range(3)
+        ]
+        if search.settled(looks[1:], total=3):
+            whole = [looks[k][i] for k, i in search.persistent(looks)]
+            newest = [looks[1:][k][i] for k, i in search.persistent(looks[1:], least=2)]
+            assert len(whole) == len(newest)
+            assert all(any(np.array_equal(w, n) for n in newest) for w in whole)

@@ -45,10 +45,25 @@ def colour_range(word: str):
 def test_hsi_of_pure_colours():
     bgr = np.array([[[0, 0, 255], [0, 255, 0], [255, 0, 0], [128, 128, 128]]], np.uint8)
     values = vision.hsi(bgr)[0]
-    np.testing.assert_allclose(values[:3, 0], [0.0, 120.0, 240.0], atol=1e-6)
+    np.testing.assert_allclose(values[:3, 0], [0.0, 120.0, 240.0], atol=0.01)  # OpenCV's atan2
     np.testing.assert_allclose(values[:3, 1], 1.0)
     assert values[3, 1] == pytest.approx(0.0, abs=1e-6)
     assert values[3, 2] == pytest.approx(128 / 255, abs=1e-6)
+
+
+def test_hsi_hue_is_the_textbook_arccos_hue():
+    rng = np.random.default_rng(3)
+    bgr = rng.integers(0, 256, size=(64, 64, 3), dtype=np.uint8)
+    b, g, r = (bgr[..., k].astype(np.float64) for k in range(3))
+    theta = np.degrees(
+        np.arccos(((r - g) + (r - b)) / 2 / np.sqrt((r - g) ** 2 + (r - b) * (g - b)))
+    )
+    textbook = np.where(b > g, 360.0 - theta, theta)
+    values = vision.hsi(bgr)
+    apart = np.abs((values[..., 0] - textbook + 180.0) % 360.0 - 180.0)
+    assert apart.max() < 0.01
+    low = np.minimum(np.minimum(r, g), b)
+    np.testing.assert_allclose(values[..., 1], 1 - 3 * low / (r + g + b), atol=1e-6)
 
 
 def test_blue_attention_finds_the_blue_cup_and_names_its_colour(world):
