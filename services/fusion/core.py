@@ -78,6 +78,11 @@ class Settings:
     density : float
         Points per steradian of the depth sensor (fx · fy): how many points a fully
         visible part would get, for the confidence.
+    unseen_support : float
+        A limb matched by fewer 3D points than this, and by no ray, is unseen ...
+    hang : float
+        ... and turns this share of the way to hanging plumb each frame
+        (:meth:`~services.fusion.model.ArticulatedModel.hang_unseen`).
     """
 
     criteria: Criteria = field(default_factory=Criteria)
@@ -90,6 +95,8 @@ class Settings:
     hand_gate: float = 0.5
     floor: float = 0.04
     density: float = 182.0**2
+    unseen_support: float = 3.0
+    hang: float = 0.3
 
 
 @dataclass(frozen=True)
@@ -224,6 +231,11 @@ class BodyTracker:
         result = fit(model, cues, criteria)
         model.poses.update(result.poses)
         model.settle_twists()
+        measured = {r.part for r in cues.rays}
+        model.hang_unseen(
+            {p for p, n in result.support.items() if n < s.unseen_support and p not in measured},
+            s.hang,
+        )
         confidence = self._confidence(model, result.weight, observation.viewpoint)
         miss = (
             not np.isfinite(result.residual)
@@ -257,16 +269,21 @@ class BodyTracker:
     # -- what the fit reads and reports --
 
     def _rays(self, model: ArticulatedModel, features: Sequence[Feature]) -> tuple[Ray, ...]:
-        """The face ray to the head, each hand ray to the nearer lower arm's hand.
+        """The face ray to the head, each hand ray to a lower arm's hand.
 
-        Hands go to arms one to one, the nearest pair first; a ray farther than the gate
-        from both hands is left out (someone else's hand, a false detection).
+        Hands go to arms one to one, the best pair first, by how far the ray passes from
+        the arm's hand, and twice as far as it passes on the other side of the body's
+        midplane from the arm's shoulder: by the hands alone, two hands that met in front
+        of the body (a far person's thin arms drawn into the torso's points, a clap)
+        could take each other's rays, and the swap would hold from then on.  A ray
+        farther than the gate from both hands is left out (someone else's hand, a false
+        detection).
         """
         w = self.settings.weights
         shape = model.shape
         rays: list[Ray] = []
         head = np.array([0.0, 0.0, 0.6 * shape.parts["head"].length])
-        hand_at = {
+        hand_at: dict[str, Array] = {
             part: np.array([0.0, 0.0, model.parts[part].length - 0.55 * shape.hand_length])
             for part in ("lower_arm_left", "lower_arm_right")
             if part in model.parts
@@ -276,14 +293,27 @@ class BodyTracker:
             centre = _world(model, "head", head)
             nearest = min(faces, key=lambda f: _off_ray(f, centre))
             rays.append(Ray("head", head, nearest.origin, nearest.direction, w.face))
+        torso = model.poses["torso"]
+
+        def across(point: Array) -> float:  # signed distance from the midplane
+            return float((point - torso[:3, 3]) @ torso[:3, 0])
+
+        def cost(feature: Feature, part: str) -> tuple[float, float]:
+            hand = _world(model, part, hand_at[part])
+            shoulder = _world(model, part.replace("lower", "upper"), np.zeros(3))
+            seen = closest_on_ray(feature.origin, feature.direction, hand)
+            wrong_side = max(-np.sign(across(shoulder)) * across(seen), 0.0)
+            return float(np.linalg.norm(seen - hand)), wrong_side
+
         options = sorted(
-            (_off_ray(f, _world(model, part, local)), k, part)
+            (off + 2 * wrong_side, off, k, part)
             for k, f in enumerate(features)
             if f.kind == "hand"
-            for part, local in hand_at.items()
+            for part in hand_at
+            for off, wrong_side in (cost(f, part),)
         )
         used_features: set[int] = set()
-        for distance, k, part in options:
+        for _, distance, k, part in options:
             if distance > self.settings.hand_gate or k in used_features:
                 continue
             if any(r.part == part for r in rays):

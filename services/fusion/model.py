@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from types import MappingProxyType
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -196,6 +197,42 @@ class ArticulatedModel:
             child[:3, :3] = parent @ joint_rotation(link.spec, angles)
             moved.append(link.name)
         return moved
+
+    def hang_unseen(self, unseen: set[str], share: float) -> list[str]:
+        """Turn the limbs nothing measures ``share`` of the way to hanging plumb from
+        their joints; the names of those turned.
+
+        A limb the sensor does not see (legs below its view when a person comes close,
+        shins behind a table) keeps whatever the fit left, and carried on by the
+        prediction it drifts off; hanging is where an unseen limb most likely is (a
+        sitting person's shins under the knees, a standing person's legs under the hips).
+        A limb turns only when every part below it is unseen too, so that nothing seen
+        comes loose; parents turn first and their children follow their joints.
+        """
+        children: dict[str, list[str]] = {}
+        for link in self.human_links():
+            children.setdefault(link.parent, []).append(link.child)
+
+        def all_unseen(part: str) -> bool:
+            return part in unseen and all(all_unseen(c) for c in children.get(part, ()))
+
+        turned = []
+        down = np.array([0.0, 0.0, -1.0])
+        for link in self.human_links():  # parents before children
+            if link.child == "head" or not all_unseen(link.child):
+                continue
+            pose = self.poses[link.child]
+            axis = pose[:3, 2]  # a limb runs along its z axis from its joint
+            normal = np.cross(axis, down)
+            angle = float(np.arctan2(np.linalg.norm(normal), axis @ down))
+            if np.linalg.norm(normal) > 1e-9:
+                turn, _ = cv2.Rodrigues(normal / np.linalg.norm(normal) * share * angle)
+                pose[:3, :3] = turn @ pose[:3, :3]
+            parent = self.poses[link.parent]
+            joint = parent[:3, :3] @ link.parent_points.mean(axis=0) + parent[:3, 3]
+            pose[:3, 3] = joint - pose[:3, :3] @ link.child_points.mean(axis=0)
+            turned.append(link.child)
+        return turned
 
     # -- changes between frames (seed §IV) --
 

@@ -285,3 +285,39 @@ def test_a_straight_arm_twisted_about_itself_is_untwisted_and_a_bent_one_meets_i
     np.testing.assert_allclose(angles["elbow_left"][0], np.radians(70), atol=1e-6)
     np.testing.assert_allclose(angles["shoulder_left"], np.radians([30, 20, 0]), atol=1e-6)
     assert forearm is bent.poses["lower_arm_left"]
+
+
+def _knee(model) -> tuple[np.ndarray, np.ndarray]:
+    """The knee as the thigh's and as the shin's band ends place it (world)."""
+    link = next(k for k in model.links if k.name == "knee_left")
+    thigh, shin = model.poses[link.parent], model.poses[link.child]
+    return (
+        thigh[:3, :3] @ link.parent_points.mean(axis=0) + thigh[:3, 3],
+        shin[:3, :3] @ link.child_points.mean(axis=0) + shin[:3, 3],
+    )
+
+
+def test_an_unseen_shin_hangs_plumb_from_the_knee_of_a_sitting_thigh():
+    model = human_model(SHAPE, standing(angles={"hip_left": (90, 0, 0)}))
+    thigh = model.poses["upper_leg_left"].copy()
+    assert abs(model.poses["lower_leg_left"][2, 2]) < 0.1  # sticking out level with the thigh
+    assert model.hang_unseen({"lower_leg_left"}, share=0.5) == ["lower_leg_left"]
+    half = np.degrees(np.arccos(-model.poses["lower_leg_left"][2, 2]))
+    assert half == pytest.approx(45.0, abs=1.0)  # half of the way down
+    model.hang_unseen({"lower_leg_left"}, share=1.0)
+    np.testing.assert_allclose(model.poses["lower_leg_left"][:3, 2], [0, 0, -1], atol=1e-9)
+    np.testing.assert_allclose(*_knee(model), atol=1e-9)  # still at the knee
+    np.testing.assert_allclose(model.poses["upper_leg_left"], thigh)  # the thigh is seen
+    assert model.posture().angles["knee_left"][0] == pytest.approx(np.radians(90), abs=0.02)
+
+
+def test_a_limb_with_a_seen_part_below_it_does_not_hang():
+    model = human_model(SHAPE, standing(angles={"hip_left": (90, 0, 0)}))
+    before = {k: v.copy() for k, v in model.poses.items()}
+    assert model.hang_unseen({"upper_leg_left"}, share=1.0) == []  # its shin is seen
+    for name, pose in model.poses.items():
+        np.testing.assert_allclose(pose, before[name], err_msg=name)
+    turned = model.hang_unseen({"upper_leg_left", "lower_leg_left"}, share=1.0)
+    assert turned == ["upper_leg_left", "lower_leg_left"]  # the parent first, then its child
+    np.testing.assert_allclose(model.poses["upper_leg_left"][:3, 2], [0, 0, -1], atol=1e-9)
+    np.testing.assert_allclose(*_knee(model), atol=1e-9)

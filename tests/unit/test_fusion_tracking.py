@@ -62,6 +62,15 @@ def test_a_rendered_sequence_is_tracked_within_the_good_threshold(name):
     assert len(body.parts) == 10 and body.person == 1
 
 
+def test_a_slim_persons_hands_keep_to_their_own_arms():
+    # Her model, broader than she is, takes torso points on its arms: the hands met in
+    # front of the body after the first frame, and by the hands alone their rays were
+    # swapped and the arms crossed for good (the sequence was lost).
+    errors, estimates = _track("point-subject-f-0", 3.0)
+    assert not any(e.lost for e in estimates)
+    assert np.mean(errors[-15:]) <= GOOD, errors
+
+
 def test_a_track_without_its_person_is_lost_and_the_person_found_again_as_a_new_one():
     sequence = next(s for s in fusion_set() if s.name == "clap-subject-f-0")
     world = World(parse_scenario(sequence.scenario, sequence.name))
