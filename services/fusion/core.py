@@ -63,7 +63,9 @@ class Settings:
         Iterations of the first fit of a new person (from the key pose).
     prediction : float
         Share of a part's last motion carried into the next frame by :meth:`predict`
-        (0: start where the last frame ended, as the seed; 1: constant velocity).
+        (0: start where the last frame ended, as the seed; 1: constant velocity).  A
+        walker's swinging hand outruns the fit's reach (``max_distance``) at less; from
+        0.65 to 0.8 none of the 100 evaluation sequences is lost (at 0.85 one is).
     lost_residual : float
         A fit whose residual is above this (metres) is a miss.
     lost_confidence : float
@@ -78,8 +80,8 @@ class Settings:
     density : float
         Points per steradian of the depth sensor (fx · fy): how many points a fully
         visible part would get, for the confidence.
-    unseen_support : float
-        A limb matched by fewer 3D points than this, and by no ray, is unseen ...
+    unseen : float
+        A limb whose confidence is below this (a few stray points, no ray) is unseen ...
     hang : float
         ... and turns this share of the way to hanging plumb each frame
         (:meth:`~services.fusion.model.ArticulatedModel.hang_unseen`).
@@ -88,14 +90,14 @@ class Settings:
     criteria: Criteria = field(default_factory=Criteria)
     weights: Weights = field(default_factory=Weights)
     first_iterations: int = 40
-    prediction: float = 0.5
+    prediction: float = 0.7
     lost_residual: float = 0.06
     lost_confidence: float = 0.15
     lost_frames: int = 5
     hand_gate: float = 0.5
     floor: float = 0.04
     density: float = 182.0**2
-    unseen_support: float = 3.0
+    unseen: float = 0.3
     hang: float = 0.3
 
 
@@ -231,12 +233,8 @@ class BodyTracker:
         result = fit(model, cues, criteria)
         model.poses.update(result.poses)
         model.settle_twists()
-        measured = {r.part for r in cues.rays}
-        model.hang_unseen(
-            {p for p, n in result.support.items() if n < s.unseen_support and p not in measured},
-            s.hang,
-        )
         confidence = self._confidence(model, result.weight, observation.viewpoint)
+        model.hang_unseen({p for p, c in confidence.items() if c < s.unseen}, s.hang)
         miss = (
             not np.isfinite(result.residual)
             or result.residual > s.lost_residual

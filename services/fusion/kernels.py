@@ -47,6 +47,18 @@ def _closest(
 
 
 @njit(cache=True)
+def _inside(
+    x: float, y: float, z: float, length: float, a0: float, b0: float, a1: float, b1: float
+) -> bool:
+    """Whether the point lies inside the degenerate cylinder."""
+    if z < 0.0 or z > length:
+        return False
+    f = z / length if length > 0 else 0.0
+    a, b = a0 + f * (a1 - a0), b0 + f * (b1 - b0)
+    return (x / a) ** 2 + (y / b) ** 2 <= 1.0 if a > 0 and b > 0 else False
+
+
+@njit(cache=True)
 def closest_on_cylinders(
     local: NDArray[np.float64],
     length: NDArray[np.float64],
@@ -88,7 +100,9 @@ def match(
 
     A pair matches when its point is in the body's box (``in_body``, step 1) and in its
     part's box grown by ``margin`` (step 2), the part keeps it by the overlap ``policy``
-    and its closest point lies within ``max_distance`` (step 4).  A ``pinned`` pair (a
+    and its closest point lies within ``max_distance`` (step 4).  The nearest part of a
+    point (for the exclusive and adjacent policies) is the one it lies inside, else the
+    one whose surface is nearest; of several it lies inside, the first.  A ``pinned`` pair (a
     point known to be on its part) skips the boxes and the policy.  ``sizes`` holds each
     part's length, a0, b0, a1, b1, half x and half y.  Returns the indices of the matching
     pairs, their parts and their closest points in the tracker's frame.
@@ -118,8 +132,12 @@ def match(
         )
         distance[k] = d
         closest[k, 0], closest[k, 1], closest[k, 2] = cx, cy, cz
-        if not pinned[k] and d < nearest_distance[point[k]]:
-            nearest_distance[point[k]] = d
+        # a point inside a part is that part's: a model broader than the person holds
+        # the person's surface inside it, nearer to a neighbour's outside than its own
+        inside = _inside(x, y, z, length, sizes[p, 1], sizes[p, 2], sizes[p, 3], sizes[p, 4])
+        owner = 0.0 if inside else d
+        if not pinned[k] and owner < nearest_distance[point[k]]:
+            nearest_distance[point[k]] = owner
             nearest[point[k]] = p
     kept = np.empty(n, dtype=np.int64)
     count = 0

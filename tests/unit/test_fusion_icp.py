@@ -361,6 +361,22 @@ def test_overlap_policy_decides_which_parts_a_point_in_several_boxes_goes_to(pol
     assert all(result.support[name] == 1 for name in parts)
 
 
+def test_a_point_inside_a_part_is_its_own_even_nearer_to_a_neighbours_surface():
+    # A slim person's side, inside a torso modelled too broad: 1 cm from the surface of
+    # the left upper arm hanging against it, 5 cm from the torso's own surface.
+    model = standing()
+    torso, arm = SHAPE.parts["torso"], SHAPE.parts["upper_arm_left"]
+    on_arm = world(model, "upper_arm_left", (arm.major_top + 0.01, 0, 0.4 * arm.length))
+    local = np.linalg.inv(model.poses["torso"]) @ np.array([*on_arm, 1.0])
+    x, y, z = local[:3]
+    f = z / torso.length
+    a = torso.major_top + f * (torso.major_bottom - torso.major_top)
+    b = torso.minor_top + f * (torso.minor_bottom - torso.minor_top)
+    assert (x / a) ** 2 + (y / b) ** 2 < 1.0  # the point is inside the torso ...
+    result = fit(model, Cues(points=on_arm[None]), Criteria(max_iterations=1))
+    assert result.support["torso"] == 1 and result.support["upper_arm_left"] == 0  # ... its own
+
+
 # -- bad input ----------------------------------------------------------------------------
 
 NAN_POINTS = [[0.0, 0.0, 1.0], [0.0, np.nan, 1.0]]
