@@ -12,7 +12,9 @@
   :data:`GOOD`, **acceptable (1)** otherwise.
 - **The fusion comparison** (seed Fig. 4): the bow and wave sequences tracked with the
   cloud alone, the rays alone (started from the first frame's detection) and both; the
-  mean error of each body part's distal joint.
+  mean error of each body part's distal joint.  The wave once more as the seed's "fast
+  waving": its people at the fastest and widest a simulated person moves
+  (:data:`FAST_WAVE`).
 - **Speed**: the full loop (document to observation, predict, fit) on one core on the
   19,840-point frames, at 10 iterations and as it runs; beside one rigid Open3D ICP of
   the same points, 10 iterations, as a baseline; and the latency from a cloud's arrival to
@@ -26,6 +28,7 @@
 
 from __future__ import annotations
 
+import copy
 import itertools
 import tempfile
 import time
@@ -65,6 +68,9 @@ PART_JOINTS = {
     "lower legs": ("l_ankle", "r_ankle"),
 }  # fmt: skip
 MODES = ("3D only", "2D only", "fused")
+#: The fastest and widest a simulated person moves: a wave of about 3 Hz.
+FAST_WAVE = {"speed": 1.6, "amplitude": 1.4}
+HAND_OFF = 0.15  # metres: a wrist this far from the truth has lost the hand
 
 
 @dataclass(frozen=True)
@@ -92,6 +98,7 @@ def frames_of(sequence: Sequence) -> Iterator[Frame]:
 
 
 Errors = list[dict[str, float] | None]
+Results = dict[str, dict[str, tuple[Errors, list[bool]]]]
 
 
 def _track(frames: list[Frame], mode: str) -> tuple[Errors, list[bool]]:
@@ -134,16 +141,27 @@ def classify(errors: Errors) -> int:
     return 2 if np.percentile(e, 95) <= GOOD else 1
 
 
-def _evaluate(name: str) -> tuple[str, dict[str, tuple[Errors, list[bool]]]]:
-    frames = list(frames_of(next(s for s in fusion_set() if s.name == name)))
-    compared = name.split("-")[0] in ("bow", "wave")
-    return name, {mode: _track(frames, mode) for mode in (MODES if compared else ("fused",))}
+def _evaluate(sequence: Sequence) -> tuple[str, dict[str, tuple[Errors, list[bool]]]]:
+    frames = list(frames_of(sequence))
+    compared = sequence.name.split("-")[0] in ("bow", "wave", "fastwave")
+    modes = MODES if compared else ("fused",)
+    return sequence.name, {mode: _track(frames, mode) for mode in modes}
 
 
-def _sequences() -> dict[str, dict[str, tuple[Errors, list[bool]]]]:
-    names = [s.name for s in fusion_set()]
+def _sequences(sequences: list[Sequence]) -> Results:
     with ProcessPoolExecutor(2) as pool:
-        return dict(pool.map(_evaluate, names))
+        return dict(pool.map(_evaluate, sequences))
+
+
+def fast_waves() -> list[Sequence]:
+    """The wave sequences with their people waving at :data:`FAST_WAVE`."""
+    out = []
+    for sequence in fusion_set():
+        if sequence.name.startswith("wave-"):
+            scenario = copy.deepcopy(sequence.scenario)
+            scenario["people"][0].update(FAST_WAVE)
+            out.append(replace(sequence, name="fast" + sequence.name, scenario=scenario))
+    return out
 
 
 # -- speed -------------------------------------------------------------------------------
@@ -309,11 +327,38 @@ def _plausibility() -> list[list[str]]:
     return rows
 
 
+def _comparison(results: Results, fast: Results) -> str:
+    """The Fig. 4 table: each part's error per movement and cues, and how often a hand is
+    lost (the worse wrist more than :data:`HAND_OFF` off)."""
+    rows = []
+    for movement, runs in (("bow", results), ("wave", results), ("fast wave", fast)):
+        prefix = movement.replace(" ", "") + "-"
+        for mode in MODES:
+            per_frame = [x for n, m in runs.items() if n.startswith(prefix)
+                         for x in m[mode][0]]  # fmt: skip
+            tracked = [x for x in per_frame if x]
+            cells = [
+                f"{np.mean([np.mean([x[j] for j in joints]) for x in tracked]) * 100:.1f}"
+                if tracked
+                else "-"
+                for joints in PART_JOINTS.values()
+            ]
+            off = np.mean([max(x["l_wrist"], x["r_wrist"]) > HAND_OFF for x in tracked])
+            rows.append([movement, mode, *cells, f"{off:.0%}", f"{len(tracked)}/{len(per_frame)}"])
+    return table(
+        "Fusion comparison (seed Fig. 4): mean error of each part's distal joint, cm",
+        ["movement", "cues", *PART_JOINTS, f"a hand over {HAND_OFF * 100:.0f} cm off",
+         "frames tracked"],
+        rows,
+    )  # fmt: skip
+
+
 # -- the report -----------------------------------------------------------------------------
 
 
 def run() -> str:
-    results = _sequences()
+    results = _sequences(fusion_set())
+    fast = _sequences(fast_waves())
     classes = [classify(modes["fused"][0]) for modes in results.values()]
     counts = [classes.count(c) for c in (0, 1, 2)]
     out = table(
@@ -341,24 +386,7 @@ def run() -> str:
         ["movement", "lost", "acceptable", "good", "median e(t)", "plausible frames"],
         rows,
     )
-    rows = []
-    for movement in ("bow", "wave"):
-        for mode in MODES:
-            per_frame = [x for n, m in results.items() if n.startswith(movement + "-")
-                         for x in m[mode][0]]  # fmt: skip
-            tracked = [x for x in per_frame if x]
-            cells = [
-                f"{np.mean([np.mean([x[j] for j in joints]) for x in tracked]) * 100:.1f}"
-                if tracked
-                else "-"
-                for joints in PART_JOINTS.values()
-            ]
-            rows.append([movement, mode, *cells, f"{len(tracked)}/{len(per_frame)}"])
-    out += "\n" + table(
-        "Fusion comparison (seed Fig. 4): mean error of each part's distal joint, cm",
-        ["movement", "cues", *PART_JOINTS, "frames tracked"],
-        rows,
-    )
+    out += "\n" + _comparison(results, fast)
     out += "\n" + table(
         "Fusion speed (one core; the seed: 10–14 Hz on a 3.2 GHz Pentium 4)",
         ["loop", "frame", "frames per second", "iterations per frame", "per iteration",

@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from bench.fusion import GOOD, JOINTS
+from bench.fusion import GOOD, HAND_OFF, JOINTS, fast_waves
 from common.body import feature_points, forward_kinematics
 from services.fusion.core import BodyTracker, body_message, observation_of
 from services.sensors.core import World
@@ -23,8 +23,11 @@ from tests.conftest import WORLD
 pytestmark = WORLD
 
 
-def _track(name: str, seconds: float, rays: bool = True) -> tuple[list[float], list]:
-    sequence = next(s for s in fusion_set() if s.name == name)
+def _track(
+    name: str, seconds: float, rays: bool = True, wrist: str | None = None
+) -> tuple[list[float], list]:
+    """Per frame the mean joint error (or the ``wrist``'s error) and the estimate."""
+    sequence = next(s for s in [*fusion_set(), *fast_waves()] if s.name == name)
     world = World(parse_scenario(sequence.scenario, name))
     tracker, errors, estimates = BodyTracker(), [], []
     for k in range(int(seconds * 15)):
@@ -43,7 +46,8 @@ def _track(name: str, seconds: float, rays: bool = True) -> tuple[list[float], l
         shape = actor.subject.shape
         truth = feature_points(shape, forward_kinematics(shape, frame.posture))
         mine = feature_points(estimate.model.shape, estimate.model.poses)
-        errors.append(float(np.mean([np.linalg.norm(mine[j] - truth[j]) for j in JOINTS])))
+        joints = (wrist,) if wrist else JOINTS
+        errors.append(float(np.mean([np.linalg.norm(mine[j] - truth[j]) for j in joints])))
         estimates.append(estimate)
     return errors, estimates
 
@@ -69,6 +73,14 @@ def test_a_slim_persons_hands_keep_to_their_own_arms():
     errors, estimates = _track("point-subject-f-0", 3.0)
     assert not any(e.lost for e in estimates)
     assert np.mean(errors[-15:]) <= GOOD, errors
+
+
+def test_a_fast_wave_loses_the_hand_without_its_ray_and_keeps_it_with_it():
+    # Seed Fig. 4: the cloud alone fails on fast waving, the fused cues do not.
+    alone, _ = _track("fastwave-subject-m-0", 2.0, rays=False, wrist="r_wrist")
+    fused, _ = _track("fastwave-subject-m-0", 2.0, wrist="r_wrist")
+    assert np.mean(np.array(alone) > HAND_OFF) > 0.25, alone
+    assert np.mean(np.array(fused) > HAND_OFF) <= 0.05 and np.mean(fused) < 0.05, fused
 
 
 def test_a_track_without_its_person_is_lost_and_the_person_found_again_as_a_new_one():
