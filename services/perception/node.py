@@ -65,6 +65,10 @@ from services.perception.speakers import Geometry, SpeakerLocalizer
 
 log = logging.getLogger(__name__)
 
+#: Seconds between writes of the long-time memory while its means change (a new person
+#: is written at once): a crash loses at most this much of what was learnt of the known.
+KEEP_PERIOD = 5.0
+
 
 class PerceptionNode:
     """Perception on a bus."""
@@ -102,6 +106,8 @@ class PerceptionNode:
         self.attention = PersonAttention(
             attention, self.localizer.geometry, self._load_people(people)
         )
+        self._kept = json.dumps(self.attention.identities.to_dict(), indent=1)
+        bus.every(KEEP_PERIOD, self._keep_people)
         self.persons = bus.publisher(bus.own("persons"), stream=True)
         self.head = bus.publisher(bus.key("sensors", "camera", "command"), stream=False)
         #: Whether the head is ours to turn: not while the OAS attends to an object.
@@ -259,14 +265,17 @@ class PerceptionNode:
             return LongTimeMemory()
 
     def _keep_people(self) -> None:
-        """Write the long-time memory to its file (whole, by a rename: never half)."""
-        if self.people_file is None:
+        """Write the long-time memory to its file when it changed (whole, by a rename:
+        never half)."""
+        text = json.dumps(self.attention.identities.to_dict(), indent=1)
+        if self.people_file is None or text == self._kept:
             return
         part = self.people_file.with_suffix(".part")
         try:
             self.people_file.parent.mkdir(parents=True, exist_ok=True)
-            part.write_text(json.dumps(self.attention.identities.to_dict(), indent=1))
+            part.write_text(text)
             part.replace(self.people_file)
+            self._kept = text
         except OSError as exc:
             log.error("could not keep the long-time memory in %s: %s", self.people_file, exc)
 

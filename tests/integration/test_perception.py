@@ -3,6 +3,7 @@ people tracked in the simulated world's images."""
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -152,7 +153,12 @@ def test_a_call_from_out_of_view_turns_the_head_and_the_memory_keeps_the_first_p
             bus.subscribe(key, Persons if into is persons else Speakers, into, stream=False,
                           capacity=4096)  # fmt: skip
 
+        people_file = world.file.parent / "people.json"
+        versions: list[str] = []  # each content the file had, in turn
+
         def bert_has_spoken() -> bool:  # and perception is two seconds past it
+            if people_file.exists() and (text := people_file.read_text()) not in versions[-1:]:
+                versions.append(text)
             spoke = [d.stamp for d in truth.snapshot() if any(s.person == 2 for s in d.speakers)]
             seen = persons.snapshot()
             return bool(spoke and seen) and seen[-1].stamp > max(spoke) + 2.0
@@ -185,8 +191,11 @@ def test_a_call_from_out_of_view_turns_the_head_and_the_memory_keeps_the_first_p
     assert anna_kept.id == trusted[0].person and anna_kept.trusted
     # the long-time memory knows who she is, and keeps it in its file
     assert anna_kept.known is not None
-    kept = json.loads((world.file.parent / "people.json").read_text())["known"]
+    kept = json.loads(people_file.read_text())["known"]
     assert anna_kept.known in [k["id"] for k in kept]
+    # written on each enrolment, and again as the means of the known people moved on
+    known = [tuple(k["id"] for k in json.loads(v)["known"]) for v in versions if v]
+    assert any(a == b for a, b in itertools.pairwise(known)), known
     assert np.degrees(anna_kept.azimuth) == pytest.approx(-8.5, abs=4.0)
     assert np.hypot(anna_kept.position.x - 2.0, anna_kept.position.y + 0.3) < 0.4
     assert bert_seen.trusted and not bert_seen.moving
