@@ -46,6 +46,9 @@ class Box:
         return image[self.v : self.v + self.height, self.u : self.u + self.width]
 
 
+_SQRT3 = np.float32(np.sqrt(3.0))
+
+
 def hsi(bgr: Image) -> NDArray[np.float32]:
     """HSI of every pixel, ``(..., 3)``: hue in degrees [0, 360), saturation and
     intensity in [0, 1] (intensity the mean of R, G, B; saturation 1 − min / mean).
@@ -54,7 +57,7 @@ def hsi(bgr: Image) -> NDArray[np.float32]:
     atan2(√3 (G − B), 2R − G − B): the same angle as the textbook
     θ = arccos(((R − G) + (R − B)) / 2 / √((R − G)² + (R − B)(G − B))), taken as
     360° − θ when B > G, but in one OpenCV pass instead of six numpy ones (a whole camera
-    image costs 0.9 ms instead of 3–8 ms), to 0.01°.  Grey has hue 0, black saturation 0.
+    image several times faster), to 0.01°.  Grey has hue 0, black saturation 0.
     In float32 throughout: float64 buys nothing for 8-bit pixels.
     """
     rgb = bgr.astype(np.float32) * np.float32(1 / 255)
@@ -68,9 +71,6 @@ def hsi(bgr: Image) -> NDArray[np.float32]:
         hue = cv2.phase(x.reshape(-1, 1), y.reshape(-1, 1), angleInDegrees=True).reshape(x.shape)
         np.subtract(hue, np.float32(360.0), out=hue, where=hue >= 360.0)  # rounding at 2π
     return np.stack([hue, saturation, intensity], axis=-1)
-
-
-_SQRT3 = np.float32(np.sqrt(3.0))
 
 
 class Grid(NamedTuple):

@@ -63,9 +63,9 @@ class Settings:
         Iterations of the first fit of a new person (from the key pose).
     prediction : float
         Share of a part's last motion carried into the next frame by :meth:`predict`
-        (0: start where the last frame ended, as the seed; 1: constant velocity).  A
-        walker's swinging hand outruns the fit's reach (``max_distance``) at less; from
-        0.65 to 0.8 none of the 100 evaluation sequences is lost (at 0.85 one is).
+        (0: start where the last frame ended, as the seed; 1: constant velocity).  At
+        0.5 a walker's swinging hand outran the fit's reach (``max_distance``); at 1 a
+        clapping child's track was lost.
     lost_residual : float
         A fit whose residual is above this (metres) is a miss.
     lost_confidence : float

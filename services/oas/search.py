@@ -24,6 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from common.imaging import Box, View
+from common.messages.scene import HsiRange
+from services.oas import vision
 
 Vector = NDArray[np.float64]
 
@@ -210,9 +212,6 @@ def warm_up() -> None:
     request took twice as long as the next ones.  The node calls this before it says it
     is ready, so that the first user waits no longer than the others.
     """
-    from common.messages.scene import HsiRange
-    from services.oas import vision
-
     width, height, f = 64, 48, 60.0
     image = np.full((height, width, 3), 128, np.uint8)
     image[20:32, 28:38] = (200, 60, 40)  # BGR: blue

@@ -106,7 +106,7 @@ class PerceptionNode:
         self.attention = PersonAttention(
             attention, self.localizer.geometry, self._load_people(people)
         )
-        self._kept = json.dumps(self.attention.identities.to_dict(), indent=1)
+        self._kept = self._memory_text()
         bus.every(KEEP_PERIOD, self._keep_people)
         self.persons = bus.publisher(bus.own("persons"), stream=True)
         self.head = bus.publisher(bus.key("sensors", "camera", "command"), stream=False)
@@ -264,10 +264,13 @@ class PerceptionNode:
             self.people_file = None
             return LongTimeMemory()
 
+    def _memory_text(self) -> str:
+        return json.dumps(self.attention.identities.to_dict(), indent=1)
+
     def _keep_people(self) -> None:
         """Write the long-time memory to its file when it changed (whole, by a rename:
         never half)."""
-        text = json.dumps(self.attention.identities.to_dict(), indent=1)
+        text = self._memory_text()
         if self.people_file is None or text == self._kept:
             return
         part = self.people_file.with_suffix(".part")
