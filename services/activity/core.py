@@ -152,7 +152,7 @@ class ActivityRecognizer:
         held_out = None
         if validation is not None:
             held_out = (np.asarray(validation[0], dtype=float)[:, columns], validation[1])
-        network = FeedForwardNetwork(random_state=random_state)
+        network = FeedForwardNetwork(random_state=random_state, threshold=self.threshold)
         network.fit(X[:, columns], y, validation=held_out)
         self.detectors_[activity] = Detector(columns, network)
         return self

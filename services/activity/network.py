@@ -4,9 +4,13 @@ Three layers: the k selected features in, 10 hidden neurons, one output, the net
 estimate that the frame shows its activity.  Inputs are standardised with the training
 data's mean and spread; the hidden layer is tanh, the output logistic; training
 minimises the cross-entropy, the activity's frames weighted up, with a small L2
-penalty by L-BFGS, and stops
-where the loss on the validation frames is lowest, against over-fitting (seed lines
-6714–6720).  Its prediction is a few small matrix products, so eleven networks cost
+penalty by L-BFGS, and keeps the weights of the iteration that rates the validation
+frames best, against over-fitting (seed lines 6714–6720).  "Best" counts the frames
+on the wrong side of the firing threshold, as the seed's scoring does, not their
+cross-entropy: a few validation frames unlike every training frame (another subject's
+manner) have a cross-entropy that grows as the network grows sure, and stopping by it
+kept networks of two or three iterations that missed half of their own training
+frames.  Its prediction is a few small matrix products, so eleven networks cost
 microseconds a frame.
 """
 
@@ -22,6 +26,9 @@ Array = NDArray[np.float64]
 
 #: The arrays a trained network is, by name (see :meth:`FeedForwardNetwork.to_arrays`).
 WEIGHTS = ("mean", "scale", "w1", "b1", "w2", "b2")
+#: The cross-entropy's share of the validation loss: it only breaks ties between
+#: iterations that rate the validation frames alike.
+_TIE_BREAK = 1e-3
 
 
 # Both through exp(−|x|), which cannot overflow: NumPy's float64 tanh is four times
@@ -59,6 +66,8 @@ class FeedForwardNetwork:
     n_init : int
         Trainings from different initial weights (seeds ``random_state`` onwards); the
         one with the lowest validation loss is kept (the first, without validation).
+    threshold : float
+        Output over which the network fires (the seed's 0.7), for the validation loss.
 
     Attributes
     ----------
@@ -69,7 +78,9 @@ class FeedForwardNetwork:
     n_iter_ : int
         Iterations of the kept weights.
     validation_loss_ : float
-        Mean validation cross-entropy of the kept weights (nan without validation).
+        Of the kept weights (nan without validation): the weighted share of validation
+        frames on the wrong side of ``threshold``, plus a thousandth of their weighted
+        cross-entropy, which breaks ties.
     """
 
     def __init__(
@@ -81,6 +92,7 @@ class FeedForwardNetwork:
         patience: int = 25,
         random_state: int = 0,
         n_init: int = 1,
+        threshold: float = 0.7,
     ) -> None:
         for name, value, low in (("hidden", hidden, 1), ("max_iter", max_iter, 1),
                                  ("patience", patience, 1), ("n_init", n_init, 1)):  # fmt: skip
@@ -90,6 +102,8 @@ class FeedForwardNetwork:
             raise ValueError(f"alpha must be at least 0, found {alpha}")
         if not 0 <= balance <= 1:
             raise ValueError(f"balance must be in [0, 1], found {balance}")
+        if not 0 < threshold < 1:
+            raise ValueError(f"threshold must be in (0, 1), found {threshold}")
         self.hidden = hidden
         self.alpha = alpha
         self.balance = balance
@@ -97,6 +111,7 @@ class FeedForwardNetwork:
         self.patience = patience
         self.random_state = random_state
         self.n_init = n_init
+        self.threshold = threshold
 
     # -- parameters as one vector, for the optimiser --
 
@@ -190,7 +205,7 @@ class FeedForwardNetwork:
                 return
             Zv, yv, weight_v = held_out
             self._set(intermediate_result.x, k)
-            loss = float(weight_v @ self._cross_entropy(Zv, yv))
+            loss = self._validation_loss(Zv, yv, weight_v)
             if loss < best_loss:
                 best_loss, best_theta = loss, intermediate_result.x.copy()
                 best_iteration = iteration
@@ -219,9 +234,11 @@ class FeedForwardNetwork:
         w1, b1, w2, b2 = self._unpack(theta, k)
         self.w1_, self.b1_, self.w2_, self.b2_ = w1.copy(), b1.copy(), w2.copy(), b2
 
-    def _cross_entropy(self, Z: Array, y: Array) -> Array:
+    def _validation_loss(self, Z: Array, y: Array, weight: Array) -> float:
         logit = tanh(Z @ self.w1_ + self.b1_) @ self.w2_ + self.b2_
-        return np.logaddexp(0.0, logit) - y * logit
+        wrong = (sigmoid(logit) > self.threshold) != (y == 1)
+        cross_entropy = np.logaddexp(0.0, logit) - y * logit
+        return float(weight @ wrong) + _TIE_BREAK * float(weight @ cross_entropy)
 
     def predict_proba(self, X: ArrayLike) -> Array:
         """The output for each frame of ``X`` (n, k), in [0, 1]."""

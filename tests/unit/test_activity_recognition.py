@@ -132,6 +132,23 @@ def test_network_learns_a_separable_data_set():
     assert np.mean((plain.predict_proba(Xt) > 0.5) == yt) > 0.95
 
 
+def test_odd_validation_frames_do_not_stop_the_training_at_a_timid_network():
+    X, y = separable(0, 300)
+    Xv, yv = separable(1, 200)
+    # frames of another manner: deep in the positive side, yet negative; their
+    # cross-entropy only grows as the network grows sure of the rest
+    rng = np.random.default_rng(4)
+    odd = rng.normal([4.0, 3.0, -1.0], 0.3, (30, 3))
+    validation = (np.vstack([Xv, odd]), np.concatenate([yv, np.zeros(30)]))
+    network = FeedForwardNetwork().fit(X, y, validation=validation)
+    Xt, yt = separable(2, 400)
+    fired = network.predict_proba(Xt) > 0.7
+    assert fired[yt == 1].mean() > 0.9  # stopped by the cross-entropy: 0.69
+    assert np.mean(fired == yt) > 0.93
+    with pytest.raises(ValueError, match="threshold"):
+        FeedForwardNetwork(threshold=1.0)
+
+
 def test_same_seed_same_network_another_seed_another():
     X, y = separable(0, 200)
     first = FeedForwardNetwork(max_iter=15, random_state=3).fit(X, y)

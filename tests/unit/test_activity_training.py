@@ -88,7 +88,8 @@ def test_the_primitive_set_misses_what_only_later_features_tell():
     )
     primitive, everything, mifs = (r.mean_percent() for r in results)
     # 118 inputs, 115 of them noise, learn from 400 frames less well than the two that tell
-    assert mifs[0] > 95 and 85 < everything[0] < mifs[0]
+    # (which leave about 2.3 % of frames on the wrong side: the columns are 4 σ apart)
+    assert mifs[0] > 93 and 85 < everything[0] < mifs[0]
     # wave and clap are told by features 61 and 112, outside the primitive 45
     assert primitive[0] < 60
     for result in results:
