@@ -127,12 +127,17 @@ DEFAULT = Criteria()
 
 @dataclass(frozen=True)
 class SearchResult:
-    """Where a search ended: the state, its log-likelihood, and how it got there."""
+    """Where a search ended: the state, its log-likelihood, and how it got there.
+
+    ``joined`` is the row of the search's ``known`` modes it came near and stopped at
+    (None: it found its own way).
+    """
 
     state: Array
     log_likelihood: float
     iterations: int
     converged: bool
+    joined: int | None = None
 
     @property
     def theta(self) -> Array:
@@ -224,18 +229,39 @@ def _window(
 
 
 @njit(cache=True)
+def _samples(
+    bins: tuple[Bins, ...], s: Array, cut: float, max_samples: int
+) -> tuple[NDArray[np.intp], NDArray[np.intp], Array, float, NDArray[np.intp]]:
+    """The samples of ``s`` (see :func:`_window`) and each one's bin in every feature
+    (features × samples): a search reads them twice, for the histogram and the shift."""
+    height, width = bins[0].shape
+    rows, columns, kernel, root = _window(height, width, s, cut, max_samples)
+    values = np.empty((len(bins), len(kernel)), np.intp)
+    for f in range(len(bins)):
+        image = bins[f]
+        for i in range(len(kernel)):
+            values[f, i] = image[rows[i], columns[i]]
+    return rows, columns, kernel, root, values
+
+
+@njit(cache=True)
+def _histogram_of(kernel: Array, root: float, values: NDArray[np.intp], count: int,
+                  gamma: float) -> Array:  # fmt: skip
+    """r(I, s) of eq. 4 for every feature from the samples: row f is feature f's."""
+    out = np.zeros((values.shape[0], count))
+    for f in range(values.shape[0]):
+        for i in range(len(kernel)):
+            out[f, values[f, i]] += kernel[i]
+    return out * root**gamma  # |V|^(γ/2)
+
+
+@njit(cache=True)
 def _histograms(
     bins: tuple[Bins, ...], count: int, s: Array, cut: float, gamma: float, max_samples: int
 ) -> Array:
     """r(I, s) of eq. 4 for every feature: row f is feature f's kernel histogram."""
-    height, width = bins[0].shape
-    rows, columns, kernel, root = _window(height, width, s, cut, max_samples)
-    out = np.zeros((len(bins), count))
-    for f in range(len(bins)):
-        image = bins[f]
-        for i in range(len(kernel)):
-            out[f, image[rows[i], columns[i]]] += kernel[i]
-    return out * root**gamma  # |V|^(γ/2)
+    _, _, kernel, root, values = _samples(bins, s, cut, max_samples)
+    return _histogram_of(kernel, root, values, count, gamma)
 
 
 @njit(cache=True)
@@ -252,23 +278,20 @@ def _similarity(r: Array, targets: Array, inverse_variance: Array) -> float:
 
 @njit(cache=True)
 def _shift(
-    bins: tuple[Bins, ...], r: Array, targets: Array, inverse_variance: Array, s: Array, cut: float,
-    max_samples: int,
+    rows: NDArray[np.intp], columns: NDArray[np.intp], kernel: Array, values: NDArray[np.intp],
+    r: Array, targets: Array, inverse_variance: Array, s: Array,
 ) -> tuple[float, float, float, float, float, float]:  # fmt: skip
-    """One step of eqs. 12–17 before β: Σ q_i, then θ = Σ q_i x_i and
-    Σ q_i (x_i − θ_k)(x_i − θ_k)ᵀ (normalised by Σ q_i) over the pixels of ``s``."""
-    height, width = bins[0].shape
+    """One step of eqs. 12–17 before β over the samples of ``s``: Σ q_i, then
+    θ = Σ q_i x_i and Σ q_i (x_i − θ_k)(x_i − θ_k)ᵀ (normalised by Σ q_i)."""
     weight = np.zeros(r.shape)  # eq. 12 per feature and bin: √(o_m / r_m) / σ²
     for f in range(r.shape[0]):
         for m in range(r.shape[1]):
             if r[f, m] > 0.0:
                 weight[f, m] = math.sqrt(targets[f, m] / r[f, m]) * inverse_variance[f]
-    rows, columns, kernel, _ = _window(height, width, s, cut, max_samples)
     q = np.zeros(len(kernel))  # eq. 14's q_i, unnormalised
-    for f in range(len(bins)):
-        image = bins[f]
+    for f in range(values.shape[0]):
         for i in range(len(kernel)):
-            q[i] += weight[f, image[rows[i], columns[i]]]
+            q[i] += weight[f, values[f, i]]
     u, v = s[0], s[1]
     total = su = sv = suu = suv = svv = 0.0
     for i in range(len(kernel)):
@@ -316,33 +339,43 @@ def _outline_shift(a: Array, b: Array) -> float:
 def _search(
     bins: tuple[Bins, ...], targets: Array, inverse_variance: Array, start: Array,
     max_iterations: int, tolerance: float, gamma: float, cut: float, line_search: bool,
-    min_size: float, max_samples: int,
-) -> tuple[Array, float, int, bool]:  # fmt: skip
+    min_size: float, max_samples: int, known: Array, join: float,
+) -> tuple[Array, float, int, bool, int]:  # fmt: skip
     """The extended mean-shift from ``start``: the state, its log-likelihood, the
-    iterations and whether it converged (see :func:`extended_mean_shift`)."""
+    iterations, whether it converged, and the row of ``known`` it joined (−1: none; see
+    :func:`extended_mean_shift`)."""
     count = targets.shape[1]
     beta = 1.0 / (1.0 - gamma)
     s = start.copy()
-    r = _histograms(bins, count, s, cut, gamma, max_samples)  # each state's, made once
+    # each state's samples and histogram, made once: its likelihood and its shift read them
+    rows, columns, kernel, root, values = _samples(bins, s, cut, max_samples)
+    r = _histogram_of(kernel, root, values, count, gamma)
     current = _similarity(r, targets, inverse_variance)
     for iteration in range(1, max_iterations + 1):
-        total, u, v, c00, c01, c11 = _shift(bins, r, targets, inverse_variance, s, cut, max_samples)
+        total, u, v, c00, c01, c11 = _shift(
+            rows, columns, kernel, values, r, targets, inverse_variance, s
+        )
         if total <= 0.0:
-            return s, current, iteration - 1, False
+            return s, current, iteration - 1, False, -1
         step = _state(u, v, beta * c00, beta * c01, beta * c11, min_size)  # eqs. 16–17
-        new_r = _histograms(bins, count, step, cut, gamma, max_samples)
+        rows, columns, kernel, root, values = _samples(bins, step, cut, max_samples)
+        new_r = _histogram_of(kernel, root, values, count, gamma)
         new = _similarity(new_r, targets, inverse_variance)
         halvings = 0
         while line_search and new < current and halvings < 5:
             step = (s + step) / 2.0  # halfway back along the step
-            new_r = _histograms(bins, count, step, cut, gamma, max_samples)
+            rows, columns, kernel, root, values = _samples(bins, step, cut, max_samples)
+            new_r = _histogram_of(kernel, root, values, count, gamma)
             new = _similarity(new_r, targets, inverse_variance)
             halvings += 1
         moved = _outline_shift(s, step)
         s, r, current = step, new_r, new
         if moved <= tolerance:
-            return s, current, iteration, True
-    return s, current, max_iterations, False
+            return s, current, iteration, True, -1
+        for j in range(known.shape[0]):
+            if np.sqrt(np.sum((s - known[j]) ** 2)) < join:
+                return s, current, iteration, True, j
+    return s, current, max_iterations, False, -1
 
 
 @njit(cache=True)
@@ -396,25 +429,34 @@ def log_likelihoods(
 
 
 def extended_mean_shift(
-    features: Sequence[Feature], start: Array, criteria: Criteria = DEFAULT
+    features: Sequence[Feature],
+    start: Array,
+    criteria: Criteria = DEFAULT,
+    known: Array | None = None,
+    join: float = 1.0,
 ) -> SearchResult:
     """The mode of the likelihood nearest ``start``: position and shape (seed §4.3).
 
     Each iteration weights the pixels of the current ellipse by ω_i = Σ √(o_m / r_m) over
     the features' bins (eq. 12), normalises ω_i N(x_i) into q_i (eq. 14), and moves to
     θ = Σ q_i x_i (eq. 16) and V = β Σ q_i (x_i − θ_k)(x_i − θ_k)ᵀ (eq. 17).  It stops
-    when no point of the 1σ outline moves more than ``criteria.tolerance``.  Raises
+    when no point of the 1σ outline moves more than ``criteria.tolerance``, or when it
+    comes within ``join`` (state units, pixels) of a row of ``known`` (modes found
+    already, n × 5): a search of several starts need not climb a hill twice.  Raises
     ValueError when the start is not an ellipse.
     """
     s = np.asarray(start, dtype=float)
     state_of(*moments_of(s))  # checks V
     bins, targets, inverse_variance = _compiled(features)
-    state, value, iterations, converged = _search(
+    modes = np.zeros((0, 5)) if known is None else np.asarray(known, dtype=float).reshape(-1, 5)
+    state, value, iterations, converged, joined = _search(
         bins, targets, inverse_variance, s.copy(), criteria.max_iterations, criteria.tolerance,
         criteria.gamma, criteria.cut, criteria.line_search, criteria.min_size,
-        criteria.max_samples,
+        criteria.max_samples, np.ascontiguousarray(modes), float(join),
     )  # fmt: skip
-    return SearchResult(state, float(value), int(iterations), bool(converged))
+    return SearchResult(
+        state, float(value), int(iterations), bool(converged), None if joined < 0 else joined
+    )
 
 
 def target_of(bins: Bins, count: int, s: Array, criteria: Criteria = DEFAULT) -> Array:

@@ -31,6 +31,7 @@ from services.perception.kernel import (
     Array,
     Criteria,
     Feature,
+    SearchResult,
     extended_mean_shift,
     log_likelihoods,
     moments_of,
@@ -41,6 +42,11 @@ from services.perception.kernel import (
 MOTION = np.array([4.0, 4.0, 0.6, 0.6, 0.4])
 #: Steps of the second differences that measure the likelihood's curvature.
 CURVATURE_STEPS = np.array([1.0, 1.0, 0.5, 0.5, 0.5])
+#: The particle filters' criteria: a histogram samples at most 500 pixels, half a single
+#: search's budget.  The filter weighs hundreds of hypotheses, so each may be measured
+#: more coarsely; the cost halves and the tracks are as good (bench/kernel.py), where the
+#: Kalman filter, which rests on one search, lost ground on colour alone.
+PARTICLE_CRITERIA = Criteria(max_samples=500)
 
 
 @dataclass(frozen=True)
@@ -56,7 +62,13 @@ class Laplace:
 def laplace(features: Sequence[Feature], start: Array, criteria: Criteria = DEFAULT) -> Laplace:
     """The mode nearest ``start`` and the inverse of the likelihood's curvature there,
     axis by axis (second differences; a flat or concave-up axis gets a wide variance)."""
-    found = extended_mean_shift(features, start, criteria)
+    return laplace_at(features, extended_mean_shift(features, start, criteria), criteria)
+
+
+def laplace_at(
+    features: Sequence[Feature], found: SearchResult, criteria: Criteria = DEFAULT
+) -> Laplace:
+    """:func:`laplace` at the end of a search already made."""
     s, centre = found.state, found.log_likelihood
     steps = np.diag(CURVATURE_STEPS)
     up, down = np.split(log_likelihoods(features, np.vstack([s + steps, s - steps]), criteria), 2)
@@ -248,7 +260,9 @@ def modes_from(
 ) -> list[Laplace]:
     """The distinct modes of the likelihood found from ``count`` starts drawn as eq. 23:
     from the prediction (``predicted()``) with probability α, else anywhere in the image
-    in the shape of the state ``shape``; two searches that end within 2 px count once."""
+    in the shape of the state ``shape``; two searches that end within 2 px count once, and
+    a search that comes within 1 px of a mode found already stops there (most starts climb
+    the same hill; only a new mode's curvature is measured)."""
     height, width = features[0].bins.shape[:2]
     found: list[Laplace] = []
     for _ in range(count):
@@ -257,9 +271,10 @@ def modes_from(
         else:
             start = np.asarray(shape, dtype=float).copy()
             start[:2] = rng.uniform([0, 0], [width, height])
-        seen = laplace(features, start, criteria)
-        if not any(np.linalg.norm(seen.mode - f.mode) < 2.0 for f in found):
-            found.append(seen)
+        known = np.array([f.mode for f in found]) if found else None
+        end = extended_mean_shift(features, start, criteria, known=known, join=2.0)
+        if end.joined is None and not any(np.linalg.norm(end.state - f.mode) < 2.0 for f in found):
+            found.append(laplace_at(features, end, criteria))
     return found
 
 
@@ -292,6 +307,8 @@ class BootstrapParticleFilter:
         N (the seed's comparison: 200).
     Q : ndarray (5,) or (5, 5), optional
         As :class:`KalmanTracker`'s.
+    criteria : Criteria
+        Default :data:`PARTICLE_CRITERIA`.
     seed : int
         Seeds the sampling.
 
@@ -309,7 +326,7 @@ class BootstrapParticleFilter:
         start: Array,
         particles: int = 200,
         Q: Array | None = None,
-        criteria: Criteria = DEFAULT,
+        criteria: Criteria = PARTICLE_CRITERIA,
         seed: int = 0,
     ) -> None:
         if particles < 1:
@@ -365,7 +382,7 @@ class MeanShiftParticleFilter(BootstrapParticleFilter):
         alpha: float = 0.9,
         defensive: float = 0.1,
         Q: Array | None = None,
-        criteria: Criteria = DEFAULT,
+        criteria: Criteria = PARTICLE_CRITERIA,
         seed: int = 0,
     ) -> None:
         super().__init__(start, particles, Q, criteria, seed)

@@ -144,3 +144,20 @@ def test_an_ellipse_off_the_image_is_refused_or_ends_where_it_began():
     away = state_of(np.array([-500.0, -500.0]), V)
     lost = extended_mean_shift(features, away)
     assert not lost.converged and lost.iterations == 0 and lost.state == pytest.approx(away)
+
+
+def test_a_search_that_nears_a_known_mode_stops_there_and_others_climb_on():
+    image, theta, V = player()
+    bins = hue_saturation_bins(image)
+    features = [Feature(bins, target_of(bins, COUNT, state_of(theta, V)))]
+    start = state_of(theta + np.array([8.0, -6.0]), V * 0.8)
+    alone = extended_mean_shift(features, start)
+    assert alone.converged and alone.joined is None
+    elsewhere = state_of(np.array([40.0, 40.0]), V)
+    joined = extended_mean_shift(features, start, known=np.vstack([elsewhere, alone.state]))
+    assert joined.joined == 1
+    assert joined.iterations < alone.iterations
+    assert np.linalg.norm(joined.state - alone.state) < 1.0
+    # a known mode off its path leaves the search as it was
+    apart = extended_mean_shift(features, start, known=elsewhere[None])
+    assert apart.joined is None and apart.state == pytest.approx(alone.state)
