@@ -263,19 +263,30 @@ def test_bad_images_give_an_error_and_the_people_are_still_tracked(perception):
         camera = bus.publisher(bus.key("sensors", "camera"), stream=False)
         calibration = bus.publisher(bus.key("sensors", "camera", "info"), stream=False)
         assert camera.wait_for_subscribers(10)
-        with spinning(bus):
-            for k, payload in enumerate(bad.values()):
-                camera.put_bytes(payload)
-                wait_for(lambda k=k: len(errors.snapshot()) == k + 1, timeout=10)
-            for k in range(5):  # then good frames: Anna's body is tracked from her face
+
+        def show(first: int) -> None:  # good frames: Anna's body is tracked from her face
+            for k in range(first, first + 5):
                 frame, frame_info = (x.model_copy(update={"stamp": 51.0 + k / 15})
                                      for x in (image, info))  # fmt: skip
                 camera.put(frame)
                 calibration.put(frame_info)
+
+        with spinning(bus):
+            show(0)
             wait_for(lambda: any(d.tracks for d in tracks.snapshot()), timeout=20)
+            (before,) = next(d for d in tracks.snapshot() if d.tracks).tracks
+            for k, payload in enumerate(bad.values()):
+                camera.put_bytes(payload)
+                wait_for(lambda k=k: len(errors.snapshot()) == k + 1, timeout=10)
+            show(5)  # the node skips frames it is too late for, never the newest
+            last = 51.0 + 9 / 15
+            wait_for(lambda: any(d.stamp >= last - 1e-6 for d in tracks.snapshot()), timeout=20)
         assert bus.errors_sent == 0
     reasons = [e.reason for e in errors.snapshot()]
     assert all(e.key == bus.key("sensors", "camera") for e in errors.snapshot())
-    assert "300" in reasons[0] and "mono8" in reasons[3], reasons
-    (track,) = next(d for d in tracks.snapshot() if d.tracks).tracks
+    assert "300" in reasons[0] and "not well-formed" in reasons[1], reasons
+    assert "height" in reasons[2] and "mono8" in reasons[3], reasons
+    # the bad frames changed nothing: the same track goes on, on her body
+    (track,) = next(d for d in tracks.snapshot() if d.stamp >= last - 1e-6).tracks
+    assert track.id == before.id
     assert track.label == "person" and track.ellipse.v > face.v + face.height  # her body
