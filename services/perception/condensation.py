@@ -29,6 +29,7 @@ long range (monitoring: motion and colour).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -70,6 +71,14 @@ class Frame:
     @property
     def shape(self) -> tuple[int, int]:
         return self.edges.shape[0], self.edges.shape[1]
+
+    @functools.cached_property
+    def moving_integral(self) -> NDArray[np.float64] | None:
+        """The integral image of ``moving`` (H + 1, W + 1), made once per frame: a box's
+        moving pixels are then four look-ups for every cue and every call."""
+        if self.moving is None:
+            return None
+        return cv2.integral(self.moving.astype(np.uint8)).astype(np.float64)
 
 
 def frame_of(image: Image, previous: Image | None = None, edge: float = 60.0,
@@ -268,8 +277,8 @@ class MotionCue:
     reference_: float = 0.5
 
     def _shares(self, frame: Frame, particles: Array, size: Size) -> Array:
-        assert frame.moving is not None
-        integral = cv2.integral(frame.moving.astype(np.uint8)).astype(np.float64)
+        integral = frame.moving_integral
+        assert integral is not None
         height, width = frame.shape
         boxes = boxes_of(particles, size)
         u0, u1 = (np.clip(np.round(boxes[:, k]), 0, width).astype(int) for k in (0, 2))
