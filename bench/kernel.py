@@ -153,15 +153,15 @@ def _features(image: np.ndarray, background: np.ndarray, condition: str) -> list
     return bins
 
 
-def _track(
-    frames: list[Any], stay: tuple[int, int, int], scheme: str, condition: str
-) -> tuple[list[float], float]:
-    """One scheme in one condition over one stay: the overlap in each frame after the
-    first, and the seconds the tracker spent."""
+def _observed(
+    frames: list[Any], stay: tuple[int, int, int], condition: str
+) -> tuple[np.ndarray, list[list[Feature]]]:
+    """One stay in one condition as every scheme sees it: the start (the truth's ellipse
+    on the first frame, the seed's state already, eq. 2) and each later frame's features
+    with the first frame's targets."""
     person, first, last = stay
     image, background, truth = frames[first]
     ellipse = truth[person].ellipse
-    # the truth's ellipse is the seed's state already (eq. 2)
     start = np.array([ellipse.u, ellipse.v, ellipse.scale_x, ellipse.scale_y, ellipse.skew])
     counts = [HS_BINS**2, 2]
     targets = [target_of(b, counts[i], start)
@@ -173,6 +173,19 @@ def _track(
         observed.append(
             [Feature(b, o, sigma) for b, o, sigma in zip(bins, targets, sigmas, strict=True)]
         )
+    return start, observed
+
+
+def _track(
+    frames: list[Any],
+    stay: tuple[int, int, int],
+    scheme: str,
+    seen: tuple[np.ndarray, list[list[Feature]]],
+) -> tuple[list[float], float]:
+    """One scheme over one stay as :func:`_observed` gives it: the overlap in each frame
+    after the first, and the seconds the tracker spent."""
+    person, first, last = stay
+    start, observed = seen
     tracker = (SCHEMES | TIMED_ONLY)[scheme](start)
     states, began = [], time.perf_counter()  # the tracker's time alone, not the features'
     for features in observed:
@@ -203,15 +216,18 @@ def _sequence(name: str) -> Runs:
     frames = render(case.scenario, case.name)
     stays = appearances(frames)
     person, first, _ = stays[0]
+    warm = (person, first, first + 2)
     for scheme in SCHEMES | TIMED_ONLY:  # compiles (or loads) the kernels before the timing
-        _track(frames, (person, first, first + 2), scheme, CONDITIONS[1])
+        _track(frames, warm, scheme, _observed(frames, warm, CONDITIONS[1]))
     out = Runs(stays=len(stays))
-    timed = [(scheme, condition) for scheme in SCHEMES for condition in CONDITIONS]
-    for scheme, condition in timed + [(scheme, CONDITIONS[1]) for scheme in TIMED_ONLY]:
-        runs = [_track(frames, stay, scheme, condition) for stay in stays]
-        if scheme in SCHEMES:
-            out.overlaps[scheme, condition] = [o for overlaps, _ in runs for o in overlaps]
-        out.seconds[scheme, condition] = sum(t for _, t in runs)
+    for condition in CONDITIONS:  # each condition's features made once, for every scheme
+        seen = [_observed(frames, stay, condition) for stay in stays]
+        timed = SCHEMES | (TIMED_ONLY if condition == CONDITIONS[1] else {})
+        for scheme in timed:
+            runs = [_track(frames, stay, scheme, o) for stay, o in zip(stays, seen, strict=True)]
+            if scheme in SCHEMES:
+                out.overlaps[scheme, condition] = [o for overlaps, _ in runs for o in overlaps]
+            out.seconds[scheme, condition] = sum(t for _, t in runs)
     return out
 
 
