@@ -261,7 +261,7 @@ def modes_from(
     """The distinct modes of the likelihood found from ``count`` starts drawn as eq. 23:
     from the prediction (``predicted()``) with probability α, else anywhere in the image
     in the shape of the state ``shape``; two searches that end within 2 px count once, and
-    a search that comes within 1 px of a mode found already stops there (most starts climb
+    a search that comes that near a mode found already stops there (most starts climb
     the same hill; only a new mode's curvature is measured)."""
     height, width = features[0].bins.shape[:2]
     found: list[Laplace] = []
