@@ -9,7 +9,7 @@ frames best, against over-fitting (seed lines 6714–6720).  "Best" counts the f
 on the wrong side of the firing threshold, as the seed's scoring does, not their
 cross-entropy: a few validation frames unlike every training frame (another subject's
 manner) have a cross-entropy that grows as the network grows sure, and stopping by it
-kept networks of two or three iterations that missed half of their own training
+kept networks stopped after a few iterations that missed many of their own training
 frames.  Its prediction is a few small matrix products, so eleven networks cost
 microseconds a frame.
 """
@@ -234,8 +234,12 @@ class FeedForwardNetwork:
         w1, b1, w2, b2 = self._unpack(theta, k)
         self.w1_, self.b1_, self.w2_, self.b2_ = w1.copy(), b1.copy(), w2.copy(), b2
 
+    def _logit(self, Z: Array) -> Array:
+        """The output before the logistic, for standardised inputs ``Z``."""
+        return tanh(Z @ self.w1_ + self.b1_) @ self.w2_ + self.b2_
+
     def _validation_loss(self, Z: Array, y: Array, weight: Array) -> float:
-        logit = tanh(Z @ self.w1_ + self.b1_) @ self.w2_ + self.b2_
+        logit = self._logit(Z)
         wrong = (sigmoid(logit) > self.threshold) != (y == 1)
         cross_entropy = np.logaddexp(0.0, logit) - y * logit
         return float(weight @ wrong) + _TIE_BREAK * float(weight @ cross_entropy)
@@ -243,7 +247,7 @@ class FeedForwardNetwork:
     def predict_proba(self, X: ArrayLike) -> Array:
         """The output for each frame of ``X`` (n, k), in [0, 1]."""
         Z = (np.asarray(X, dtype=float) - self.mean_) / self.scale_
-        return sigmoid(tanh(Z @ self.w1_ + self.b1_) @ self.w2_ + self.b2_)
+        return sigmoid(self._logit(Z))
 
     # -- as arrays, for a model file --
 

@@ -370,11 +370,11 @@ def _search(
             halvings += 1
         moved = _outline_shift(s, step)
         s, r, current = step, new_r, new
-        if moved <= tolerance:
-            return s, current, iteration, True, -1
         for j in range(known.shape[0]):
             if np.sqrt(np.sum((s - known[j]) ** 2)) < join:
                 return s, current, iteration, True, j
+        if moved <= tolerance:
+            return s, current, iteration, True, -1
     return s, current, max_iterations, False, -1
 
 
@@ -441,8 +441,8 @@ def extended_mean_shift(
     the features' bins (eq. 12), normalises ω_i N(x_i) into q_i (eq. 14), and moves to
     θ = Σ q_i x_i (eq. 16) and V = β Σ q_i (x_i − θ_k)(x_i − θ_k)ᵀ (eq. 17).  It stops
     when no point of the 1σ outline moves more than ``criteria.tolerance``, or when it
-    comes within ``join`` (state units, pixels) of a row of ``known`` (modes found
-    already, n × 5): a search of several starts need not climb a hill twice.  Raises
+    comes (or ends) within ``join`` (state units, pixels) of a row of ``known`` (modes
+    found already, n × 5): a search of several starts need not climb a hill twice.  Raises
     ValueError when the start is not an ellipse.
     """
     s = np.asarray(start, dtype=float)

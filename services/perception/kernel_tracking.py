@@ -260,9 +260,9 @@ def modes_from(
 ) -> list[Laplace]:
     """The distinct modes of the likelihood found from ``count`` starts drawn as eq. 23:
     from the prediction (``predicted()``) with probability α, else anywhere in the image
-    in the shape of the state ``shape``; two searches that end within 2 px count once, and
-    a search that comes that near a mode found already stops there (most starts climb
-    the same hill; only a new mode's curvature is measured)."""
+    in the shape of the state ``shape``; a search that comes or ends within 2 px of a mode
+    found already stops there and counts as that mode (most starts climb the same hill;
+    only a new mode's curvature is measured)."""
     height, width = features[0].bins.shape[:2]
     found: list[Laplace] = []
     for _ in range(count):
@@ -273,7 +273,7 @@ def modes_from(
             start[:2] = rng.uniform([0, 0], [width, height])
         known = np.array([f.mode for f in found]) if found else None
         end = extended_mean_shift(features, start, criteria, known=known, join=2.0)
-        if end.joined is None and not any(np.linalg.norm(end.state - f.mode) < 2.0 for f in found):
+        if end.joined is None:
             found.append(laplace_at(features, end, criteria))
     return found
 
