@@ -28,6 +28,10 @@ $(VENV)/.system-deps:
 $(STAMP): pyproject.toml $(VENV)/.system-deps
 	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
+	@# OpenCV's main and contrib wheels both install cv2: an environment made with the main
+	@# one (before the Haar cascades were needed) drops both, so the contrib one installs whole
+	@if $(PY) -m pip show -q opencv-python-headless 2>/dev/null; then \
+	  $(PY) -m pip uninstall -q -y opencv-python-headless opencv-contrib-python-headless; fi
 	$(PY) -m pip install -q -e '.[dev]'
 	@# compile the Numba kernels into their caches now, not in a service's first start
 	$(PY) -c 'import services.fusion.kernels as f, services.perception.kernel as p; f.warm_up(); p.warm_up()'

@@ -6,9 +6,11 @@ the simulated world (the sequences of bench/kernel.py): for each interaction ran
 person by motion and colour) and each importance strategy (DIF: the dynamics,
 CONDENSATION; MIF: the detections; DMIF: both and the prior, ICONDENSATION), 200
 particles follow every person from the frame he appears in until he leaves the view,
-started from that frame's truth.  The detections that steer MIF and DMIF are the
-frame's skin blobs shaped like faces (:mod:`services.perception.skin`), with the offset
-from a face to the head's centre (the hair above it) or to the body's.  Per scenario:
+started from that frame's truth.  The detections that steer MIF and DMIF are the seed's
+two intermittent cues: the frame's Viola–Jones faces (:mod:`services.perception.faces`)
+and its skin blobs shaped like faces (:mod:`services.perception.skin`) that no detected
+face holds, each with the offset from the face to the head's centre or to the body's.
+Per scenario:
 the mean error of the estimated centre in pixels over the frames on target, and the
 failure ratio, the share of frames whose estimate lies outside the truth's box.
 """
@@ -24,6 +26,7 @@ import numpy as np
 
 from bench.kernel import Truth, appearances, render
 from bench.report import table
+from common.imaging import Box
 from services.perception.condensation import (
     RANGES,
     STRATEGIES,
@@ -31,14 +34,18 @@ from services.perception.condensation import (
     ParticleTracker,
     frame_of,
 )
+from services.perception.faces import FaceDetector
 from services.perception.person_tracking import Settings as PersonSettings
-from services.perception.skin import SkinSegmenter, face_shaped
+from services.perception.skin import Blob, SkinSegmenter, face_shaped
 from services.sensors.datasets import tracking_set
 
 PARTICLES = 200
 #: The centre of what a range follows from a face blob's centre, in face heights: a
 #: head's is above it (the hair), a person's below (as perception's person tracks).
 OFFSET = {"head": -0.2, "person": PersonSettings().below}
+#: The same from a detected face's centre, in its box's sides (the medians of 190 faces
+#: of the tracking set: the box spans brows to chin, the head's centre is its own).
+FACE_OFFSET = {"head": 0.0, "person": 2.4}
 
 
 @dataclass
@@ -52,12 +59,17 @@ class Runs:
     seconds: dict[tuple[str, str], float] = field(default_factory=dict)
 
 
-def detections(image: np.ndarray, target: str, segmenter: SkinSegmenter) -> list[Detection]:
-    """The frame's face-shaped skin blobs as the importance function's components."""
-    out = []
-    for blob in filter(face_shaped, segmenter.blobs(image)):
+def detections(faces: list[Box], blobs: list[Blob], target: str) -> list[Detection]:
+    """A frame's faces, and its face-shaped skin blobs outside them, as the importance
+    function's components."""
+    out = [Detection(*box.centre, offset=(0.0, FACE_OFFSET[target] * box.height),
+                     spread=(0.15 * box.height, 0.25 * box.height)) for box in faces]  # fmt: skip
+    for blob in filter(face_shaped, blobs):
+        u, v = blob.centre
+        if any(b.u <= u < b.u + b.width and b.v <= v < b.v + b.height for b in faces):
+            continue
         height = blob.box.height
-        out.append(Detection(blob.centre[0], blob.centre[1], offset=(0.0, OFFSET[target] * height),
+        out.append(Detection(u, v, offset=(0.0, OFFSET[target] * height),
                              spread=(0.15 * height, 0.25 * height)))  # fmt: skip
     return out
 
@@ -76,9 +88,10 @@ def _sequence(name: str) -> Runs:
     rendered = render(case.scenario, case.name, background=False)
     images = [image for image, _, _ in rendered]
     frames = [frame_of(image, images[k - 1] if k else None) for k, image in enumerate(images)]
-    segmenter = SkinSegmenter()
+    segmenter, detector = SkinSegmenter(), FaceDetector()
+    cues = [(detector.detect(image), segmenter.blobs(image)) for image in images]
     found = {
-        target: [detections(image, target, segmenter) for image in images]
+        target: [detections(faces, blobs, target) for faces, blobs in cues]
         for target in ("head", "person")
     }
     out = Runs()

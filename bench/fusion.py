@@ -361,7 +361,7 @@ def run() -> str:
     fast = _sequences(fast_waves())
     classes = [classify(modes["fused"][0]) for modes in results.values()]
     counts = [classes.count(c) for c in (0, 1, 2)]
-    out = table(
+    out = "## Body model fusion (issue 5)\n\n" + table(
         "Fusion: the 100 sequences (seed Table I; lost 0 / acceptable 1 / good 2)",
         ["", "lost (0)", "acceptable (1)", "good (2)", "mean", "goal"],
         [

@@ -5,15 +5,22 @@ frame of the tracking set's clutter, sudden-motion, two-people and close-head se
 each matched to the truth's face within 15 pixels, classed by
 :func:`services.perception.skin.gaze_of`; the truth's classes are by the angle between
 the face's direction and the way to the camera (under 20°: toward; over 75°: away).
+The same frames go through the Viola–Jones detector (:mod:`services.perception.faces`):
+a truth's face is found when a detected box holds its centre; a box that holds none is
+a false detection.
 """
 
 from __future__ import annotations
 
 from collections import Counter
+from dataclasses import dataclass, field
 
 from bench.report import table
+from common.imaging import Box
+from common.messages.geometry import Box2
 from common.messages.perception import Face
 from common.messages.sensors import Image
+from services.perception.faces import FaceDetector
 from services.perception.skin import SkinSegmenter, face_and_hands, gaze_of
 from services.sensors.core import World
 from services.sensors.datasets import tracking_set
@@ -23,10 +30,19 @@ CONDITIONS = ("clutter", "sudden-motion", "two-people", "close-head")
 CLASSES = ("toward", "left", "right", "away")
 
 
-def confusion() -> Counter[tuple[str, str]]:
-    """(truth, ours) for every face found."""
-    segmenter = SkinSegmenter()
-    out: Counter[tuple[str, str]] = Counter()
+@dataclass
+class Counts:
+    """(truth, ours) for every face the skin finds; (truth, found) for every truth's face
+    and the detector; the detector's boxes that hold no truth's face."""
+
+    confusion: Counter[tuple[str, str]] = field(default_factory=Counter)
+    detected: Counter[tuple[str, bool]] = field(default_factory=Counter)
+    false: int = 0
+
+
+def tally() -> Counts:
+    segmenter, detector = SkinSegmenter(), FaceDetector()
+    out = Counts()
     for case in tracking_set():
         if case.labels["condition"] not in CONDITIONS:
             continue
@@ -36,18 +52,29 @@ def confusion() -> Counter[tuple[str, str]]:
             image, faces = seen["camera"], seen["truth/faces"]
             assert isinstance(image, Image) and isinstance(faces, Face)
             pixels, truth = image.pixels.to_numpy(), faces.faces
+            boxes = detector.detect(pixels)
+            held = [[b for b in boxes if _holds(b, f.box)] for f in truth]
+            for f, by in zip(truth, held, strict=True):
+                out.detected[f.gaze, bool(by)] += 1
+            out.false += sum(all(b not in by for by in held) for b in boxes)
             skin = segmenter.transform(pixels)
             face, _ = face_and_hands(segmenter.blobs_of(skin))
             if face is None or not truth:
                 continue
             nearest = min(truth, key=lambda f: abs(f.box.u + f.box.width / 2 - face.centre[0]))
             if abs(nearest.box.u + nearest.box.width / 2 - face.centre[0]) <= 15:
-                out[nearest.gaze, gaze_of(skin, face)] += 1
+                out.confusion[nearest.gaze, gaze_of(skin, face)] += 1
     return out
 
 
+def _holds(box: Box, face: Box2) -> bool:
+    u, v = face.u + face.width / 2, face.v + face.height / 2
+    return box.u <= u < box.u + box.width and box.v <= v < box.v + box.height
+
+
 def run() -> str:
-    counts = confusion()
+    found = tally()
+    counts = found.confusion
     total = sum(counts.values())
     agree = sum(n for (truth, ours), n in counts.items() if truth == ours)
     rows = [
@@ -60,6 +87,12 @@ def run() -> str:
         table(f"Truth (rows) against ours (columns), {total} faces: {100 * agree / total:.0f} % "
               "agree (the seed gives no per-face rate)",
               ["truth", *CLASSES, "ours right"], rows),
+        table(f"Viola–Jones frontal faces: the truth's faces found, by class; "
+              f"{found.false} false detections",
+              ["truth", "faces", "found", "share"],
+              [[truth, str(n := found.detected[truth, True] + found.detected[truth, False]),
+                str(found.detected[truth, True]),
+                f"{100 * found.detected[truth, True] / max(n, 1):.0f} %"] for truth in CLASSES]),
     ])  # fmt: skip
 
 

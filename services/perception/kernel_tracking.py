@@ -145,7 +145,7 @@ def overlap(state: Array, box: Box2, shape: tuple[int, int]) -> float:
         return 0.0
     rows, columns = np.mgrid[v0:v1, u0:u1]
     d = np.stack([columns - theta[0], rows - theta[1]], axis=-1)
-    inside = np.einsum("...i,ij,...j->...", d, np.linalg.inv(V), d) <= 4.0
+    inside = np.sum(d @ np.linalg.inv(V) * d, axis=-1) <= 4.0
     truth = np.zeros(inside.shape, bool)
     bu, bv = max(round(box.u), 0), max(round(box.v), 0)
     truth[max(bv - v0, 0) : round(box.v + box.height) - v0,
@@ -290,10 +290,21 @@ def _gaussian(x: Array, mean: Array, covariance: Array) -> float:
 
 
 def _log_gaussian(x: Array, mean: Array, covariance: Array) -> Array:
-    """log N(x; mean, covariance), row by row where x or mean has rows."""
-    d = np.asarray(x - mean)
-    _, logdet = np.linalg.slogdet(2 * np.pi * covariance)
-    return -0.5 * np.sum(d * np.linalg.solve(covariance, d.T).T, axis=-1) - 0.5 * logdet
+    """log N(x; mean, covariance), row by row where x or mean has rows, for one covariance
+    or a stack of them (one per leading index of the rows)."""
+    return _log_normal(np.asarray(x - mean), np.linalg.cholesky(covariance))
+
+
+def _log_normal(d: Array, factor: NDArray[np.floating]) -> Array:
+    """log N(d; 0, L Lᵀ) of one vector d (k,) or of rows (…, n, k), for the lower Cholesky
+    factor L (…, k, k): one triangular system per stack instead of an inverse and a
+    determinant per covariance (the proposal's mixture has six)."""
+    rows = d[None] if d.ndim == 1 else d
+    z = np.linalg.solve(factor, np.swapaxes(rows, -1, -2))  # L z = dᵀ, (…, k, n)
+    half_log_det = np.log(np.diagonal(factor, axis1=-2, axis2=-1)).sum(axis=-1)
+    out = (-0.5 * np.sum(z**2, axis=-2) - half_log_det[..., None]
+           - 0.5 * d.shape[-1] * np.log(2 * np.pi))  # fmt: skip
+    return out[..., 0] if d.ndim == 1 else out
 
 
 class BootstrapParticleFilter:
@@ -400,31 +411,30 @@ class MeanShiftParticleFilter(BootstrapParticleFilter):
         # each mode's product with the random walk from a particle is a Gaussian whose
         # covariance does not depend on the particle; the random walk alone is the last
         Q_inv = np.linalg.inv(self.Q)
-        covariances, means, logs = [], [], []
-        for m, r in zip(found, _mode_weights(found), strict=True):
-            R_inv = np.linalg.inv(m.covariance)
-            P = np.linalg.inv(Q_inv + R_inv)
-            covariances.append(P)
-            means.append((before @ Q_inv + R_inv @ m.mode) @ P)  # P (Q⁻¹ s′ + R⁻¹ m)
-            logs.append(np.log(r) + _log_gaussian(m.mode, before, self.Q + m.covariance))
-        share = np.exp(np.array(logs) - np.max(logs, axis=0)).T  # (n, modes)
+        modes = np.array([m.mode for m in found])  # (M, dim)
+        R = np.array([m.covariance for m in found])  # (M, dim, dim)
+        R_inv = np.linalg.inv(R)
+        P = np.linalg.inv(Q_inv + R_inv)
+        # P (Q⁻¹ s′ + R⁻¹ m), (M, n, dim)
+        means = (before @ Q_inv + (R_inv @ modes[:, :, None])[:, None, :, 0]) @ P
+        logs = np.log(_mode_weights(found))[:, None] + _log_gaussian(modes[:, None], before,
+                                                                     self.Q + R)  # fmt: skip
+        share = np.exp(logs - np.max(logs, axis=0)).T  # (n, modes)
         share = (1 - self.defensive) * share / share.sum(axis=1, keepdims=True)
         mixture = np.hstack([share, np.full((n, 1), self.defensive)])
-        covariances.append(self.Q)
-        means.append(before)
+        covariances = np.concatenate([P, self.Q[None]])
+        component_means = np.concatenate([means, before[None]])  # (components, n, dim)
         # each particle draws its component, then its move
         chosen = (self.rng.random((n, 1)) > np.cumsum(mixture, axis=1)).sum(axis=1)
         chosen = np.minimum(chosen, len(covariances) - 1)
-        factors = np.linalg.cholesky(np.array(covariances))
+        factors = np.linalg.cholesky(covariances)
         noise = self.rng.standard_normal((n, dim))
-        component_means = np.stack(means)  # (components, n, dim)
         moved = component_means[chosen, np.arange(n)] + np.einsum(
             "nij,nj->ni", factors[chosen], noise
         )
         moved = _valid(moved)
-        proposal = sum(
-            mixture[:, j] * np.exp(_log_gaussian(moved, component_means[j], covariances[j]))
-            for j in range(len(covariances))
+        proposal = np.sum(
+            mixture.T * np.exp(_log_normal(moved[None] - component_means, factors)), axis=0
         )
         likelihood = log_likelihoods(features, moved, self.criteria)
         prior = _log_gaussian(moved, before, self.Q)

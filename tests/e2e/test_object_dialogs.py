@@ -147,7 +147,12 @@ def test_ambiguity_without_gesture_asks_and_the_left_one_resolves_it(start):
     [cup] = anna.stored(type="cup", colour="red")
     # the left one as the robot sees it has the larger y (the world's y points left)
     left = max(("cup-red-1", "cup-red-2"), key=lambda i: where("oas-no-gesture", i)[1])
-    assert near(cup, "oas-no-gesture", left) and cup.owner == "Anna"
+    assert cup.visual is not None and cup.visual.position is not None
+    found = cup.visual.position.to_numpy()[:2]
+    assert near(cup, "oas-no-gesture", left) and cup.owner == "Anna", (
+        found,
+        {i: where("oas-no-gesture", i)[:2] for i in ("cup-red-1", "cup-red-2")},
+    )
 
 
 def test_nothing_matches_two_searches_then_not_found(start):

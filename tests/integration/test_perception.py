@@ -3,6 +3,7 @@ people tracked in the simulated world's images."""
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 
@@ -163,8 +164,13 @@ def test_a_call_from_out_of_view_turns_the_head_and_the_memory_keeps_the_first_p
             seen = persons.snapshot()
             return bool(spoke and seen) and seen[-1].stamp > max(spoke) + 2.0
 
+        def memory_holds_both() -> bool:  # a loaded machine may take longer to get there
+            return {p.state for p in persons.snapshot()[-1].persons} == {"memorized", "grounded"}
+
         with spinning(bus):
             wait_for(bert_has_spoken, timeout=90)
+            with contextlib.suppress(AssertionError):  # the assertions below say what is not
+                wait_for(memory_holds_both, timeout=20)
         assert bus.errors_sent == 0
     speaking = {d.stamp: {s.person for s in d.speakers} for d in truth.snapshot()}
     heard = {1: [], 2: []}
