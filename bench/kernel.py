@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from bench.report import table
 from common.messages.perception import Track, Track2D
@@ -224,7 +225,10 @@ def _sequence(name: str) -> Runs:
         seen = [_observed(frames, stay, condition) for stay in stays]
         timed = SCHEMES | (TIMED_ONLY if condition == CONDITIONS[1] else {})
         for scheme in timed:
-            runs = [_track(frames, stay, scheme, o) for stay, o in zip(stays, seen, strict=True)]
+            with threadpool_limits(1):  # one core: BLAS threads would take the other's
+                runs = [
+                    _track(frames, stay, scheme, o) for stay, o in zip(stays, seen, strict=True)
+                ]
             if scheme in SCHEMES:
                 out.overlaps[scheme, condition] = [o for overlaps, _ in runs for o in overlaps]
             out.seconds[scheme, condition] = sum(t for _, t in runs)
