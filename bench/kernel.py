@@ -12,6 +12,9 @@ hue–saturation histogram alone; with the foreground feature (the background be
 empty room rendered at the same instant, a perfect background model, and foreground
 where a pixel differs from it by more than 40 in a channel; σ̃ = 0.05, the colour's σ
 0.1); and with a 20-pixel white stripe down the middle of every image as well.
+The random walk's noise Q is estimated from data, as the seed's (§3): the root mean
+square of each state variable's change per frame along the truth's ellipses, for each
+walker's sequences from the other walker's (held out, as a filter meets a new person).
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from bench.report import table
-from common.messages.perception import Track, Track2D
+from common.messages.perception import Ellipse, Track, Track2D
 from common.messages.sensors import Image
 from services.perception.kernel import (
     HS_BINS,
@@ -40,9 +43,10 @@ from services.perception.kernel_tracking import (
     MeanShiftParticleFilter,
     MixtureKalmanTracker,
     overlap,
+    random_walk_from,
 )
 from services.sensors.core import World
-from services.sensors.datasets import tracking_set
+from services.sensors.datasets import Sequence, tracking_set
 from services.sensors.scenario import parse_scenario
 
 RATE = 15.0
@@ -59,17 +63,20 @@ class Tracker(Protocol):
     def update(self, features: list[Feature]) -> np.ndarray: ...
 
 
-SCHEMES: dict[str, Callable[[np.ndarray], Tracker]] = {
-    "Kalman filter": KalmanTracker,
-    "Mixture Kalman filter (5 modes)": lambda s: MixtureKalmanTracker(s, modes=5, seed=1),
-    "Bootstrap particle filter (100)": lambda s: BootstrapParticleFilter(s, 100, seed=1),
-    "Particle filter with proposal (100)": lambda s: MeanShiftParticleFilter(s, 100, seed=1),
-}
+#: Each scheme made from its start and the random walk's standard deviations Q.
+SCHEMES: dict[str, Callable[[np.ndarray, np.ndarray], Tracker]] = {
+    "Kalman filter": lambda s, q: KalmanTracker(s, Q=q),
+    "Mixture Kalman filter (5 modes)": lambda s, q: MixtureKalmanTracker(s, 5, Q=q, seed=1),
+    "Bootstrap particle filter (100)": lambda s, q: BootstrapParticleFilter(s, 100, q, seed=1),
+    "Particle filter with proposal (100)": lambda s, q: MeanShiftParticleFilter(s, 100, Q=q,
+                                                                                seed=1),
+}  # fmt: skip
 #: The particle filters again with 200 particles: the issue's speed targets, timed only.
-TIMED_ONLY: dict[str, Callable[[np.ndarray], Tracker]] = {
-    "Bootstrap particle filter (200)": lambda s: BootstrapParticleFilter(s, 200, seed=1),
-    "Particle filter with proposal (200)": lambda s: MeanShiftParticleFilter(s, 200, seed=1),
-}
+TIMED_ONLY: dict[str, Callable[[np.ndarray, np.ndarray], Tracker]] = {
+    "Bootstrap particle filter (200)": lambda s, q: BootstrapParticleFilter(s, 200, q, seed=1),
+    "Particle filter with proposal (200)": lambda s, q: MeanShiftParticleFilter(s, 200, Q=q,
+                                                                                seed=1),
+}  # fmt: skip
 CONDITIONS = ("colour", "colour + foreground", "colour + foreground, occluding stripe")
 #: The seed's Table 1: per condition and scheme, the mean overlap and the shares > 0.2/0.3/0.4.
 SEED = {
@@ -182,12 +189,13 @@ def _track(
     stay: tuple[int, int, int],
     scheme: str,
     seen: tuple[np.ndarray, list[list[Feature]]],
+    motion: np.ndarray,
 ) -> tuple[list[float], float]:
-    """One scheme over one stay as :func:`_observed` gives it: the overlap in each frame
-    after the first, and the seconds the tracker spent."""
+    """One scheme with the random walk ``motion`` over one stay as :func:`_observed` gives
+    it: the overlap in each frame after the first, and the seconds the tracker spent."""
     person, first, last = stay
     start, observed = seen
-    tracker = (SCHEMES | TIMED_ONLY)[scheme](start)
+    tracker = (SCHEMES | TIMED_ONLY)[scheme](start, motion)
     states, began = [], time.perf_counter()  # the tracker's time alone, not the features'
     for features in observed:
         tracker.predict()
@@ -211,7 +219,22 @@ class Runs:
     stays: int = 0
 
 
-def _sequence(name: str) -> Runs:
+def _truth_tracks(name: str) -> list[np.ndarray]:
+    """The truth's ellipse states (frames, 5) of every stay of one sequence."""
+    case = next(s for s in tracking_set() if s.name == name)
+    frames = render(case.scenario, case.name, background=False)
+    return [
+        np.array([_state(truth[person].ellipse) for _, _, truth in frames[first : last + 1]])
+        for person, first, last in appearances(frames)
+    ]
+
+
+def _state(ellipse: Ellipse | None) -> np.ndarray:
+    assert ellipse is not None  # a person in view has his ellipse
+    return np.array([ellipse.u, ellipse.v, ellipse.scale_x, ellipse.scale_y, ellipse.skew])
+
+
+def _sequence(name: str, motion: np.ndarray) -> Runs:
     """Every scheme in every condition over the stays of one sequence, rendered once."""
     case = next(s for s in tracking_set() if s.name == name)
     frames = render(case.scenario, case.name)
@@ -219,27 +242,42 @@ def _sequence(name: str) -> Runs:
     person, first, _ = stays[0]
     warm = (person, first, first + 2)
     for scheme in SCHEMES | TIMED_ONLY:  # compiles (or loads) the kernels before the timing
-        _track(frames, warm, scheme, _observed(frames, warm, CONDITIONS[1]))
+        _track(frames, warm, scheme, _observed(frames, warm, CONDITIONS[1]), motion)
     out = Runs(stays=len(stays))
     for condition in CONDITIONS:  # each condition's features made once, for every scheme
         seen = [_observed(frames, stay, condition) for stay in stays]
         timed = SCHEMES | (TIMED_ONLY if condition == CONDITIONS[1] else {})
         for scheme in timed:
             with threadpool_limits(1):  # one core: BLAS threads would take the other's
-                runs = [
-                    _track(frames, stay, scheme, o) for stay, o in zip(stays, seen, strict=True)
-                ]
+                runs = [_track(frames, stay, scheme, o, motion)
+                        for stay, o in zip(stays, seen, strict=True)]  # fmt: skip
             if scheme in SCHEMES:
                 out.overlaps[scheme, condition] = [o for overlaps, _ in runs for o in overlaps]
             out.seconds[scheme, condition] = sum(t for _, t in runs)
     return out
 
 
+def held_out_motion(cases: list[Sequence], tracks: list[list[np.ndarray]]) -> dict[str, np.ndarray]:
+    """Per walker, the random walk estimated from the truth of the other walkers' sequences."""
+    walkers = sorted({c.labels["walker"] for c in cases})
+    return {
+        walker: random_walk_from(track for c, ts in zip(cases, tracks, strict=True)
+                                 if c.labels["walker"] != walker for track in ts)
+        for walker in walkers
+    }  # fmt: skip
+
+
 def run() -> str:
     out = ["## Kernel-based person tracking (issue 7)\n", __doc__.split("\n\n")[1] + "\n"]
-    names = [s.name for s in tracking_set()]
+    cases = tracking_set()
+    names = [c.name for c in cases]
     with ProcessPoolExecutor(max_workers=2) as pool:
-        results = list(pool.map(_sequence, names))
+        motion = held_out_motion(cases, list(pool.map(_truth_tracks, names)))
+        results = list(pool.map(_sequence, names, [motion[c.labels["walker"]] for c in cases]))
+    out.append("Q, standard deviations per frame (u, v in pixels; scale_x, scale_y, skew), "
+               "estimated for each walker from the other's sequences: " + "; ".join(
+                   f"{walker} {np.array2string(q, precision=2)}" for walker, q in motion.items())
+               + ".\n")  # fmt: skip
     rows = []
     for condition in CONDITIONS:
         for j, label in enumerate(("average", "overlap > 0.2", "overlap > 0.3", "overlap > 0.4")):

@@ -19,7 +19,7 @@ both an ellipse and a box cover over the area either covers.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,7 +38,8 @@ from services.perception.kernel import (
 )
 
 #: Standard deviations of the random walk per frame: position (pixels), then scale_x,
-#: scale_y and skew (pixels of the Cholesky factor).
+#: scale_y and skew (pixels of the Cholesky factor).  Set by hand, the live person
+#: tracker's; :func:`random_walk_from` estimates them from tracks (bench/kernel.py does).
 MOTION = np.array([4.0, 4.0, 0.6, 0.6, 0.4])
 #: Steps of the second differences that measure the likelihood's curvature.
 CURVATURE_STEPS = np.array([1.0, 1.0, 0.5, 0.5, 0.5])
@@ -115,6 +116,25 @@ class KalmanTracker:
         self.x, self.P, _ = _kalman(self.x, self.P, seen)
         self.last_ = seen
         return self.x
+
+
+def random_walk_from(tracks: Iterable[Array]) -> Array:
+    """The random walk's standard deviations per frame estimated from data, as the seed
+    estimates its diagonal Q (§3): the root mean square of each state variable's change
+    from one frame to the next, over tracks of states (each (frames, 5), in frame order)."""
+    steps = []
+    for k, track in enumerate(tracks):
+        states = np.asarray(track, dtype=float)
+        if states.ndim != 2 or states.shape[1] != 5:
+            raise ValueError(f"track {k} must be states of 5 values, (frames, 5), got "
+                             f"shape {states.shape}")  # fmt: skip
+        if not np.all(np.isfinite(states)):
+            raise ValueError(f"track {k} has a state that is not finite (NaN or infinite)")
+        steps.append(np.diff(states, axis=0))
+    changes = np.vstack(steps) if steps else np.empty((0, 5))
+    if not len(changes):
+        raise ValueError("the random walk needs a track of two frames or more")
+    return np.sqrt(np.mean(changes**2, axis=0))
 
 
 def _motion(Q: Array | None) -> Array:

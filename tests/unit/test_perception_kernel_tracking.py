@@ -15,6 +15,7 @@ from services.perception.kernel_tracking import (
     MixtureKalmanTracker,
     laplace,
     overlap,
+    random_walk_from,
 )
 
 H, W = 240, 320
@@ -131,3 +132,32 @@ def test_the_particle_filter_with_the_mean_shift_proposal_follows_the_walking_pl
         overlaps.append(overlap(state, box, (H, W)))
     assert min(overlaps) > 0.5, np.round(overlaps, 2)
     assert tracker.weights_.sum() == pytest.approx(1.0)
+
+
+def test_the_random_walk_is_estimated_from_tracks_without_a_step_between_them():
+    rng = np.random.default_rng(7)
+    sigma = np.array([6.0, 2.5, 1.4, 1.6, 2.2])
+    # three people's tracks far apart in the image: their starts are no step of the walk
+    tracks = [
+        np.array([100.0 * k, 50, 20, 40, 0]) + np.cumsum(rng.normal(0, sigma, (400, 5)), axis=0)
+        for k in range(3)
+    ]
+    estimated = random_walk_from(tracks)
+    assert estimated == pytest.approx(sigma, rel=0.06)
+    # a one-frame track adds nothing
+    assert random_walk_from([*tracks, tracks[0][:1]]) == pytest.approx(estimated)
+
+
+@pytest.mark.parametrize(
+    ("tracks", "says"),
+    [
+        ([np.zeros((10, 4))], r"track 0 must be states of 5 values.*\(10, 4\)"),
+        ([np.zeros((10, 5)), np.zeros(5)], r"track 1 must be states of 5 values.*\(5,\)"),
+        ([np.zeros((3, 5)), np.full((3, 5), np.nan)], "track 1 has a state that is not finite"),
+        ([np.zeros((1, 5))], "two frames or more"),
+        ([], "two frames or more"),
+    ],
+)
+def test_tracks_the_random_walk_cannot_come_from_are_refused_by_what_is_wrong(tracks, says):
+    with pytest.raises(ValueError, match=says):
+        random_walk_from(tracks)
