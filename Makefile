@@ -63,8 +63,14 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check common services tests bench
 	$(VENV)/bin/mypy
 
+# Two passes: everything but the live simulated world on two workers, then the tests that run
+# the world (tests.conftest.WORLD) one at a time with the machine to themselves, so that a busy
+# neighbour does not starve their services of the CPU; 5 is pytest's "no test selected".
 test: $(STAMP) lint
-	$(PY) -m pytest -n 2 --dist loadgroup --cov --cov-branch --cov-report=term:skip-covered $(ARGS)
+	$(PY) -m pytest -n 2 -m 'not slow and not world' --cov --cov-branch --cov-report= $(ARGS) \
+	  || [ $$? -eq 5 ]
+	$(PY) -m pytest -m 'world and not slow' --cov --cov-append --cov-branch \
+	  --cov-report=term:skip-covered $(ARGS) || [ $$? -eq 5 ]
 
 bench: $(STAMP)
 	$(MAKE) data SETS=activity

@@ -28,10 +28,10 @@ ROOT = Path(__file__).resolve().parents[1]
 _counter = itertools.count()
 
 
-#: Tests that render the simulated world at length (a live system, or many frames) share one
-#: test worker (`make test` runs pytest with ``--dist loadgroup``): two of them side by side
-#: starve each other's services of the CPU, and a camera at half rate misses gestures.
-WORLD = pytest.mark.xdist_group("world")
+#: Tests that run the simulated world at length (a live system, or many frames): `make test`
+#: runs them after the others, one at a time, with the machine to themselves; beside another
+#: test their services starve of the CPU, and a camera at half rate misses gestures.
+WORLD = pytest.mark.world
 
 
 def free_port() -> int:

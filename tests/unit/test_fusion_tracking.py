@@ -18,9 +18,6 @@ from services.fusion.core import BodyTracker, body_message, observation_of
 from services.sensors.core import World
 from services.sensors.datasets import fusion_set
 from services.sensors.scenario import parse_scenario
-from tests.conftest import WORLD
-
-pytestmark = WORLD
 
 
 def _track(
