@@ -66,7 +66,7 @@ def detections(faces: list[Box], blobs: list[Blob], target: str) -> list[Detecti
                      spread=(0.15 * box.height, 0.25 * box.height)) for box in faces]  # fmt: skip
     for blob in filter(face_shaped, blobs):
         u, v = blob.centre
-        if any(b.u <= u < b.u + b.width and b.v <= v < b.v + b.height for b in faces):
+        if any(box.holds(u, v) for box in faces):
             continue
         height = blob.box.height
         out.append(Detection(u, v, offset=(0.0, OFFSET[target] * height),

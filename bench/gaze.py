@@ -16,8 +16,6 @@ from collections import Counter
 from dataclasses import dataclass, field
 
 from bench.report import table
-from common.imaging import Box
-from common.messages.geometry import Box2
 from common.messages.perception import Face
 from common.messages.sensors import Image
 from services.perception.faces import FaceDetector
@@ -53,7 +51,8 @@ def tally() -> Counts:
             assert isinstance(image, Image) and isinstance(faces, Face)
             pixels, truth = image.pixels.to_numpy(), faces.faces
             boxes = detector.detect(pixels)
-            held = [[b for b in boxes if _holds(b, f.box)] for f in truth]
+            centres = [(f.box.u + f.box.width / 2, f.box.v + f.box.height / 2) for f in truth]
+            held = [[b for b in boxes if b.holds(*c)] for c in centres]
             for f, by in zip(truth, held, strict=True):
                 out.detected[f.gaze, bool(by)] += 1
             out.false += sum(all(b not in by for by in held) for b in boxes)
@@ -65,11 +64,6 @@ def tally() -> Counts:
             if abs(nearest.box.u + nearest.box.width / 2 - face.centre[0]) <= 15:
                 out.confusion[nearest.gaze, gaze_of(skin, face)] += 1
     return out
-
-
-def _holds(box: Box, face: Box2) -> bool:
-    u, v = face.u + face.width / 2, face.v + face.height / 2
-    return box.u <= u < box.u + box.width and box.v <= v < box.v + box.height
 
 
 def run() -> str:

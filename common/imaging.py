@@ -36,6 +36,10 @@ class Box:
     def centre(self) -> tuple[float, float]:
         return (self.u + self.width / 2, self.v + self.height / 2)
 
+    def holds(self, u: float, v: float) -> bool:
+        """Whether the point (u, v) lies in the box."""
+        return self.u <= u < self.u + self.width and self.v <= v < self.v + self.height
+
     def clipped(self, width: int, height: int) -> Box:
         """The part of the box inside an image of this size (possibly empty)."""
         u0, v0 = max(self.u, 0), max(self.v, 0)

@@ -1,14 +1,16 @@
 """Deictic gesture recognition, frame by frame (seed Fig. 2, lines 7374–7550).
 
 Skin-colour segmentation finds the face, with its gaze class, and the hands
-(:mod:`.skin`); each hand is tracked by a constant-acceleration Kalman filter
-(:mod:`.hands`); the trajectory of each track — its speed and change of direction per
-frame — goes to a condensation-based trajectory recogniser (:mod:`.pointing`), whose
-context area holds the known objects as the image shows them. A recognised pointing
-gesture is held while the hand stays where it stopped; :class:`Perception` reports it
-with the hand's image position, the pointing direction in the image and, lifted by the
-time-of-flight points, the hand's position and the pointing ray in the world (from the
-head through the hand), and the object pointed at when one is known.
+(:mod:`.skin`); the Viola–Jones detector (:mod:`.faces`) adds the frontal faces the skin
+does not show (another person's, or one whose skin the skin band misses); each hand is
+tracked by a constant-acceleration Kalman filter (:mod:`.hands`); the trajectory of each
+track — its speed and change of direction per frame — goes to a condensation-based
+trajectory recogniser (:mod:`.pointing`), whose context area holds the known objects as
+the image shows them. A recognised pointing gesture is held while the hand stays where it
+stopped; :class:`Perception` reports it with the hand's image position, the pointing
+direction in the image and, lifted by the time-of-flight points, the hand's position and
+the pointing ray in the world (from the head through the hand), and the object pointed at
+when one is known.
 
 A hand counts as pointing only when it is raised (above three face heights below the
 face): a hand lowered back to rest draws the same speed profile as one raised to point.
@@ -24,6 +26,7 @@ from numpy.typing import NDArray
 from common.imaging import Box, Image, View
 from common.messages.geometry import Box2, Point2, Vec3
 from common.messages.perception import FaceEntry, Gaze, Gesture, HandEntry, Target
+from services.perception.faces import FaceDetector
 from services.perception.hands import HandTracker
 from services.perception.pointing import Recognition, TrajectoryRecognizer
 from services.perception.skin import Blob, SkinSegmenter, face_and_hands, gaze_of
@@ -38,6 +41,9 @@ MISSES = 5
 STILL = 2.0
 #: Frames per second the trajectory models are drawn at (the camera's rate).
 FRAME_RATE = 15.0
+#: Frames between searches of the whole image for frontal faces (about 27 ms each); in
+#: between, the detector looks only around the frontal faces of the frame before.
+FACE_SEARCH_EVERY = 15
 
 
 @dataclass
@@ -70,15 +76,20 @@ class Perception:
     Parameters
     ----------
     segmenter : SkinSegmenter
+    detector : FaceDetector
+        The frontal faces (OpenCV's trained cascade, loaded with the detector).
     seed : int
         Seeds every track's recogniser (track k gets ``seed + k``).
     """
 
     segmenter: SkinSegmenter = field(default_factory=SkinSegmenter)
+    detector: FaceDetector = field(default_factory=FaceDetector)
     seed: int = 0
     tracks: list[Track] = field(default_factory=list)
     stamp: float | None = None
     _next_id: int = 1
+    _frontal: list[Box] = field(default_factory=list)
+    _frames: int = 0
 
     def update(
         self,
@@ -99,9 +110,19 @@ class Perception:
         for track in self.tracks:
             if self._trajectory(track, face, known, dt * FRAME_RATE) is not None:
                 gesture = self._gesture(stamp, track, face, view)
-        faces = [_face(face, gaze_of(skin, face), view)] if face is not None else []
+        faces = [_face(face.box, gaze_of(skin, face), view)] if face is not None else []
+        faces += [_face(box, "toward", view) for box in self._frontal_faces(image)
+                  if face is None or not box.holds(*face.centre)]  # fmt: skip
         hands_seen = [_hand(t, face, view) for t in self.tracks if t.tracker.missed == 0]
         return Seen(faces, hands_seen, gesture, skin)
+
+    def _frontal_faces(self, image: Image) -> list[Box]:
+        """The Viola–Jones faces: of the whole image every :data:`FACE_SEARCH_EVERY`
+        frames, else around those of the frame before."""
+        whole = self._frames % FACE_SEARCH_EVERY == 0
+        self._frames += 1
+        self._frontal = self.detector.detect(image, None if whole else self._frontal)
+        return self._frontal
 
     def _follow(self, blobs: list[Blob], dt: float) -> None:
         """Predict every track, give each the nearest blob in its gate, start new ones."""
@@ -233,14 +254,9 @@ def _in_camera(view: View | None, box: Box) -> Vec3 | None:
     return Vec3.of(to_camera[:3, :3] @ position + to_camera[:3, 3])
 
 
-def _face(face: Blob, gaze: Gaze, view: View | None) -> FaceEntry:
-    return FaceEntry(
-        id=0,
-        confidence=1.0,
-        gaze=gaze,
-        box=_box2(face.box),
-        position=_in_camera(view, face.box),
-    )
+def _face(box: Box, gaze: Gaze, view: View | None) -> FaceEntry:
+    return FaceEntry(id=0, confidence=1.0, gaze=gaze, box=_box2(box),
+                     position=_in_camera(view, box))  # fmt: skip
 
 
 def _hand(track: Track, face: Blob | None, view: View | None) -> HandEntry:

@@ -18,6 +18,7 @@ from the skin (:func:`services.perception.skin.gaze_of`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import cv2
@@ -66,24 +67,46 @@ class FaceDetector:
             raise ValueError(f"no trained cascade {self.cascade!r} in OpenCV's {haarcascades}")
         object.__setattr__(self, "_classifier", classifier)
 
-    def detect(self, bgr: Image) -> list[Box]:
-        """The frontal faces of a colour image (height × width × 3, uint8), largest first."""
+    def detect(self, bgr: Image, near: Sequence[Box] | None = None) -> list[Box]:
+        """The frontal faces of a colour image (height × width × 3, uint8), largest first;
+        with ``near``, only those around these boxes (faces of the frame before): each box
+        grown by half its size on every side, faces of 0.8–1.25 times its width."""
         if bgr.ndim != 3 or bgr.shape[2] != 3 or bgr.dtype != np.uint8:
             raise ValueError(f"a face detector takes an H × W × 3 uint8 image, got "
                              f"{bgr.shape} {bgr.dtype}")  # fmt: skip
         grey = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)
-        large = self._search(grey, (self.small, self.small), (0, 0))
-        enlarged = cv2.resize(grey, None, fx=2.0, fy=2.0, interpolation=cv2.INTER_LINEAR)
-        small = [
-            Box(b.u // 2, b.v // 2, b.width // 2, b.height // 2)
-            for b in self._search(enlarged, (0, 0), (2 * self.small - 1, 2 * self.small - 1))
-        ]
-        return sorted(large + small, key=lambda b: -b.width)
+        if near is None:
+            return self._faces(grey, 0, max(grey.shape))
+        height, width = grey.shape
+        found: list[Box] = []
+        for box in near:
+            region = Box(box.u - box.width // 2, box.v - box.height // 2, 2 * box.width,
+                         2 * box.height).clipped(width, height)  # fmt: skip
+            if min(region.width, region.height) < 0.8 * box.width:
+                continue  # the face has left the image
+            sizes = (int(0.8 * box.width), int(np.ceil(1.25 * box.width)))
+            for face in self._faces(region.crop(grey), *sizes):
+                moved = Box(face.u + region.u, face.v + region.v, face.width, face.height)
+                if not any(other.holds(*moved.centre) for other in found):
+                    found.append(moved)
+        return sorted(found, key=lambda b: -b.width)
 
-    def _search(
-        self, grey: MatLike, smallest: tuple[int, int], largest: tuple[int, int]
-    ) -> list[Box]:
-        found = self._classifier.detectMultiScale(
-            grey, self.scale_factor, self.min_neighbors, minSize=smallest, maxSize=largest
-        )
+    def _faces(self, grey: MatLike, smallest: int, largest: int) -> list[Box]:
+        """Faces of ``smallest``–``largest`` pixels: those under :attr:`small` in the image
+        enlarged twice."""
+        out = []
+        if largest >= self.small:
+            out += self._search(grey, max(smallest, self.small), largest)
+        if smallest < self.small:
+            enlarged = cv2.resize(grey, None, fx=2.0, fy=2.0, interpolation=cv2.INTER_LINEAR)
+            out += [
+                Box(b.u // 2, b.v // 2, b.width // 2, b.height // 2)
+                for b in self._search(enlarged, 2 * smallest, min(2 * largest, 2 * self.small - 1))
+            ]
+        return sorted(out, key=lambda b: -b.width)
+
+    def _search(self, grey: MatLike, smallest: int, largest: int) -> list[Box]:
+        found = self._classifier.detectMultiScale(grey, self.scale_factor, self.min_neighbors,
+                                                  minSize=(smallest, smallest),
+                                                  maxSize=(largest, largest))  # fmt: skip
         return [Box(*(int(x) for x in box)) for box in found]

@@ -317,8 +317,9 @@ def _log_gaussian(x: Array, mean: Array, covariance: Array) -> Array:
 
 def _log_normal(d: Array, factor: NDArray[np.floating]) -> Array:
     """log N(d; 0, L Lᵀ) of one vector d (k,) or of rows (…, n, k), for the lower Cholesky
-    factor L (…, k, k): one triangular system per stack instead of an inverse and a
-    determinant per covariance (the proposal's mixture has six)."""
+    factor L (…, k, k): one solve with the factors of a whole stack, whose diagonals give the
+    determinants, instead of an inverse and a determinant per covariance (the proposal's
+    mixture has six)."""
     rows = d[None] if d.ndim == 1 else d
     z = np.linalg.solve(factor, np.swapaxes(rows, -1, -2))  # L z = dᵀ, (…, k, n)
     half_log_det = np.log(np.diagonal(factor, axis1=-2, axis2=-1)).sum(axis=-1)

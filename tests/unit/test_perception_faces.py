@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from common.imaging import Box
+from services.perception.core import Perception
 from services.perception.faces import FaceDetector
 from services.sensors.__main__ import load_scenario
 from services.sensors.core import World
@@ -100,3 +102,46 @@ def test_an_image_that_is_not_bgr8_is_refused_by_its_shape_and_type(image, says)
 def test_bad_settings_are_refused_by_name(settings, says):
     with pytest.raises(ValueError, match=says):
         FaceDetector(**settings)
+
+
+def test_a_search_near_a_face_finds_it_as_the_whole_search_does_and_nothing_elsewhere():
+    image, _ = seen("britta-blue-cups", 1.0)
+    [face] = DETECTOR.detect(image)
+    moved = Box(face.u + 5, face.v - 3, face.width - 4, face.height - 4)  # last frame's
+    [again] = DETECTOR.detect(image, near=[moved])
+    # the same face; its windows lie on the region's grid, not the image's
+    assert np.hypot(*np.subtract(again.centre, face.centre)) <= 2.0
+    assert again.width == pytest.approx(face.width, rel=0.1)
+    elsewhere = Box(20, 150, face.width, face.height)
+    assert DETECTOR.detect(image, near=[elsewhere]) == []
+    assert DETECTOR.detect(image, near=[moved, moved]) == [again]  # found once
+    assert DETECTOR.detect(image, near=[Box(0, 0, 6, 6)]) == []  # under the cascade's window
+    assert DETECTOR.detect(image, near=[]) == []
+
+
+def test_perception_adds_the_frontal_face_of_dark_skin_the_skin_band_misses():
+    scenario = load_scenario(SCENARIOS / "oas-out-of-view.toml")
+    dark = scenario.model_copy(
+        update={"people": [p.model_copy(update={"skin": "skin_dark"}) for p in scenario.people]}
+    )
+    out = dict(World(dark).camera(14.0))
+    image, [truth] = out["camera"].pixels.to_numpy(), out["truth/faces"].faces
+    found = Perception().update(14.0, image).faces
+    centre = (truth.box.u + truth.box.width / 2, truth.box.v + truth.box.height / 2)
+    assert [f.gaze for f in found if Box(**f.box.model_dump()).holds(*centre)] == ["toward"]
+
+
+def test_a_second_frontal_face_is_reported_beside_the_skins_and_followed_between_searches():
+    image, [truth] = seen("britta-blue-cups", 1.0)
+    [face] = DETECTOR.detect(image)
+    crop = image[face.v - 4 : face.v + face.height + 4, face.u - 4 : face.u + face.width + 4]
+    two = np.array(image)
+    two[30 : 30 + crop.shape[0], 40 : 40 + crop.shape[1]] = crop  # a second person, further up
+    perception = Perception()
+    for k in range(3):  # a whole search, then two searches near the faces found
+        faces = perception.update(k / 15, two).faces
+        boxes = [Box(**f.box.model_dump()) for f in faces]
+        assert len(faces) == 2, k
+        assert any(b.holds(40 + crop.shape[1] / 2, 30 + crop.shape[0] / 2) for b in boxes), k
+        assert any(b.holds(truth.box.u + truth.box.width / 2,
+                           truth.box.v + truth.box.height / 2) for b in boxes), k  # fmt: skip
