@@ -7,15 +7,19 @@ each matched to the truth's face within 15 pixels, classed by
 the face's direction and the way to the camera (under 20°: toward; over 75°: away).
 The same frames go through the Viola–Jones detector (:mod:`services.perception.faces`):
 a truth's face is found when a detected box holds its centre; a box that holds none is
-a false detection.
+a false detection.  Its cost per frame: the whole image, and around each face it found (as
+the live perception searches between its whole-image searches).
 """
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 from dataclasses import dataclass, field
 
-from bench.report import table
+import numpy as np
+
+from bench.report import ms, table
 from common.messages.perception import Face
 from common.messages.sensors import Image
 from services.perception.faces import FaceDetector
@@ -36,6 +40,8 @@ class Counts:
     confusion: Counter[tuple[str, str]] = field(default_factory=Counter)
     detected: Counter[tuple[str, bool]] = field(default_factory=Counter)
     false: int = 0
+    whole: list[float] = field(default_factory=list)  # seconds, whole images
+    near: list[float] = field(default_factory=list)  # seconds, around one face
 
 
 def tally() -> Counts:
@@ -50,7 +56,13 @@ def tally() -> Counts:
             image, faces = seen["camera"], seen["truth/faces"]
             assert isinstance(image, Image) and isinstance(faces, Face)
             pixels, truth = image.pixels.to_numpy(), faces.faces
+            began = time.perf_counter()
             boxes = detector.detect(pixels)
+            out.whole.append(time.perf_counter() - began)
+            for box in boxes:
+                began = time.perf_counter()
+                detector.detect(pixels, near=[box])
+                out.near.append(time.perf_counter() - began)
             centres = [(f.box.u + f.box.width / 2, f.box.v + f.box.height / 2) for f in truth]
             held = [[b for b in boxes if b.holds(*c)] for c in centres]
             for f, by in zip(truth, held, strict=True):
@@ -87,6 +99,10 @@ def run() -> str:
               [[truth, str(n := found.detected[truth, True] + found.detected[truth, False]),
                 str(found.detected[truth, True]),
                 f"{100 * found.detected[truth, True] / max(n, 1):.0f} %"] for truth in CLASSES]),
+        table("Viola–Jones cost per 320 × 240 frame (OpenCV's own threads, 2 cores)",
+              ["search", "searches", "mean"],
+              [["the whole image", str(len(found.whole)), ms(float(np.mean(found.whole)))],
+               ["around one face", str(len(found.near)), ms(float(np.mean(found.near)))]]),
     ])  # fmt: skip
 
 

@@ -169,8 +169,7 @@ def _observed(
     with the first frame's targets."""
     person, first, last = stay
     image, background, truth = frames[first]
-    ellipse = truth[person].ellipse
-    start = np.array([ellipse.u, ellipse.v, ellipse.scale_x, ellipse.scale_y, ellipse.skew])
+    start = _state(truth[person].ellipse)
     counts = [HS_BINS**2, 2]
     targets = [target_of(b, counts[i], start)
                for i, b in enumerate(_features(image, background, condition))]  # fmt: skip

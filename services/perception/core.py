@@ -41,7 +41,7 @@ MISSES = 5
 STILL = 2.0
 #: Frames per second the trajectory models are drawn at (the camera's rate).
 FRAME_RATE = 15.0
-#: Frames between searches of the whole image for frontal faces (about 27 ms each); in
+#: Frames between searches of the whole image for frontal faces (costly: bench/gaze.py); in
 #: between, the detector looks only around the frontal faces of the frame before.
 FACE_SEARCH_EVERY = 15
 
