@@ -19,6 +19,7 @@ from bench import (
     dialog,
     fusion,
     gaze,
+    hands,
     kernel,
     playback,
     pointing,
@@ -31,7 +32,7 @@ from bench.report import machine
 
 MODULES = {m.__name__.rsplit(".", 1)[1]: m for m in (
     codec, bus, playback, supervisor, world, scene_model, dialog, pointing, speakers, attention,
-    gaze, kernel, condensation, fusion, activity)}  # fmt: skip
+    gaze, kernel, condensation, hands, fusion, activity)}  # fmt: skip
 
 
 def main(names: list[str]) -> None:

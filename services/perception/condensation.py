@@ -15,7 +15,10 @@ its extensions in one filter, filterpy-style:
   the same posterior (:data:`DIF`, :data:`MIF`, :data:`DMIF`);
 * several dynamics with a Markov chain over them make it the mixed-state CONDENSATION
   of §II-C.2: each particle carries a model index l drawn from T[l_prev], moves by its
-  model, and the estimate is that of the heaviest model (eq. 4);
+  model, and the estimate is that of the heaviest model (eq. 4); a second index, the
+  posture c with its own chain (§V: the two indices independent, each with its transition
+  matrix), selects what the posture-aware cues expect (a template's outline, the open
+  fingers of :mod:`services.perception.postures`), and the heaviest posture is reported;
 * the likelihood is the product of independent cues (§II-B): the multi-patch colour
   histograms with the Bhattacharyya distance and the model update
   h_ref ← (1 − α) h_ref + α h_E[x] (:class:`ColourCue`, §III-D), the distance from a
@@ -33,7 +36,7 @@ import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import cv2
 import numpy as np
@@ -45,6 +48,8 @@ from services.perception.kernel_tracking import systematic
 Array = NDArray[np.float64]
 Image = NDArray[np.uint8]
 Size = tuple[float, float]  # a template's box at scale 1, pixels
+Postures = NDArray[np.intp]  # each particle's posture index
+Patch = tuple[float, float, float, float]  # (u0, v0, u1, v1) in template units
 
 #: Histogram bins per RGB channel (the seed's independent channel histograms, §III-D).
 RGB_BINS = 8
@@ -91,16 +96,20 @@ def frame_of(image: Image, previous: Image | None = None, edge: float = 60.0,
         raise ValueError(f"a particle tracker needs an H × W × 3 image, found {image.shape}")
     if previous is not None and previous.shape != image.shape:
         raise ValueError(f"the previous image is {previous.shape}, this one {image.shape}")
-    bins = image.astype(np.intp) * RGB_BINS // 256
+    bins = (image // (256 // RGB_BINS)).astype(np.intp)
     channels = image.astype(np.float32)
-    gradient = np.hypot(
-        cv2.Sobel(channels, cv2.CV_32F, 1, 0), cv2.Sobel(channels, cv2.CV_32F, 0, 1)
-    )
-    edges = gradient.max(axis=2) > edge
+    du, dv = cv2.Sobel(channels, cv2.CV_32F, 1, 0), cv2.Sobel(channels, cv2.CV_32F, 0, 1)
+    edges = _largest_channel(du * du + dv * dv) > edge**2
     moving = None
     if previous is not None:
-        moving = np.abs(image.astype(np.int16) - previous.astype(np.int16)).max(axis=2) > motion
+        moving = _largest_channel(cv2.absdiff(image, previous)) > motion
     return Frame(bins, edges, moving)
+
+
+def _largest_channel(values: NDArray[Any]) -> NDArray[Any]:
+    """The largest of each pixel's three channels (numpy's max over a last axis of three
+    costs ten times as much)."""
+    return np.maximum(np.maximum(values[..., 0], values[..., 1]), values[..., 2])
 
 
 def boxes_of(particles: Array, size: Size) -> Array:
@@ -110,12 +119,15 @@ def boxes_of(particles: Array, size: Size) -> Array:
 
 
 class Cue(Protocol):
-    """One measurement source: log p(z | x) of every particle; ``fit`` takes its reference
-    from a first frame, ``adapt`` updates it with an estimate."""
+    """One measurement source: log p(z | x, c) of every particle, with each particle's
+    posture c (None: one posture); ``fit`` takes its reference from a first frame,
+    ``adapt`` updates it with an estimate."""
 
     def fit(self, frame: Frame, x: Array, size: Size) -> None: ...
 
-    def log_likelihood(self, frame: Frame, particles: Array, size: Size) -> Array: ...
+    def log_likelihood(
+        self, frame: Frame, particles: Array, size: Size, postures: Postures | None = None
+    ) -> Array: ...
 
     def adapt(self, frame: Frame, x: Array, size: Size) -> None: ...
 
@@ -146,6 +158,26 @@ def _histograms(bins: NDArray[np.intp], boxes: Array, count: int, most: int) -> 
     return out
 
 
+def patch_histograms(
+    frame: Frame, particles: Array, size: Size, patches: Sequence[Patch], most: int
+) -> Array:
+    """The colour histograms (particles, patches, 3, bins) of each patch of each particle's
+    template: a patch (u0, v0, u1, v1) is in template units, (−0.5, −0.5, 0.5, 0.5) being
+    the template's box at the particle's scale."""
+    scale = np.abs(particles[:, 2:3]) * np.asarray(size)
+    centre = particles[:, :2]
+    out = []
+    for u0, v0, u1, v1 in patches:
+        boxes = np.hstack([centre + scale * (u0, v0), centre + scale * (u1, v1)])
+        out.append(_histograms(frame.bins, boxes, RGB_BINS, most))
+    return np.stack(out, axis=1)
+
+
+def bhattacharyya_distance(h: Array, reference: Array) -> Array:
+    """D² = 1 − Σ_j √(h_j h_j,ref) over the last axis (the bins)."""
+    return 1.0 - np.sum(np.sqrt(h * reference), axis=-1)
+
+
 @dataclass
 class ColourCue:
     """The multi-patch colour likelihood (§III-D): p(z | x) ∝ exp(−Σ_c Σ_p D²(h_p,x, h_p,ref)
@@ -170,7 +202,7 @@ class ColourCue:
     references_ : ndarray (patches, 3, bins)
     """
 
-    patches: Sequence[tuple[float, float, float, float]] = ((-0.5, -0.5, 0.5, 0.5),)
+    patches: Sequence[Patch] = ((-0.5, -0.5, 0.5, 0.5),)
     sigma: float = 0.2
     alpha: float = 0.1
     steady: float = 0.1
@@ -178,21 +210,16 @@ class ColourCue:
     references_: Array = field(default_factory=lambda: np.zeros(0))
 
     def _histograms(self, frame: Frame, particles: Array, size: Size) -> Array:
-        """(particles, patches, 3, bins)."""
-        scale = np.abs(particles[:, 2:3]) * np.asarray(size)
-        centre = particles[:, :2]
-        out = []
-        for u0, v0, u1, v1 in self.patches:
-            boxes = np.hstack([centre + scale * (u0, v0), centre + scale * (u1, v1)])
-            out.append(_histograms(frame.bins, boxes, RGB_BINS, self.most))
-        return np.stack(out, axis=1)
+        return patch_histograms(frame, particles, size, self.patches, self.most)
 
     def fit(self, frame: Frame, x: Array, size: Size) -> None:
         self.references_ = self._histograms(frame, x[None], size)[0]
 
-    def log_likelihood(self, frame: Frame, particles: Array, size: Size) -> Array:
+    def log_likelihood(
+        self, frame: Frame, particles: Array, size: Size, postures: Postures | None = None
+    ) -> Array:
         h = self._histograms(frame, particles, size)
-        distance = 1.0 - np.sum(np.sqrt(h * self.references_), axis=-1)  # D² per patch, channel
+        distance = bhattacharyya_distance(h, self.references_)  # D² per patch, channel
         return -np.sum(distance, axis=(1, 2)) / (2 * self.sigma**2)
 
     def adapt(self, frame: Frame, x: Array, size: Size) -> None:
@@ -202,7 +229,7 @@ class ColourCue:
         if self.alpha <= 0:
             return
         h = self._histograms(frame, x[None], size)[0]
-        if np.mean(1.0 - np.sum(np.sqrt(h * self.references_), axis=-1)) <= self.steady:
+        if np.mean(bhattacharyya_distance(h, self.references_)) <= self.steady:
             self.references_ = (1 - self.alpha) * self.references_ + self.alpha * h
 
 
@@ -232,21 +259,53 @@ def _edge_distances(edges: NDArray[np.bool_], points: Array, normals: Array, rea
     return out
 
 
+@dataclass(frozen=True)
+class Outline:
+    """A template's contour in template units, (−0.5, −0.5, 0.5, 0.5) being its box.
+
+    Attributes
+    ----------
+    points : ndarray (m, 2)
+    normals : ndarray (m, 2)
+        The outward unit normal at each point, in template units.
+    """
+
+    points: Array
+    normals: Array
+
+
+def ellipse_outline(points: int) -> Outline:
+    """``points`` evenly spaced on the ellipse inscribed in the template's box (a head)."""
+    angles = np.linspace(0, 2 * np.pi, points, endpoint=False)
+    unit = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return Outline(unit / 2, unit)
+
+
 @dataclass
 class ShapeCue:
-    """The contour likelihood (§III-C): the template's outline, ``points`` evenly spaced on
-    an ellipse inscribed in its box, searched along each normal for a colour edge;
-    p(z | x) ∝ exp(−Σ_j d_j² / 2σ²), a point without an edge within ``reach`` pixels
-    counting ``reach``.  The outline is fixed (a head, a hand posture): nothing to fit."""
+    """The contour likelihood (§III-C): the template's outline points are searched along
+    their normals for a colour edge; p(z | x, c) ∝ exp(−Σ_j d_j² / 2σ²), a point without an
+    edge within ``reach`` pixels counting ``reach``.  The outline is fixed (a head, a hand
+    posture): nothing to fit.
+
+    Parameters
+    ----------
+    points : int
+        Points on the default outline, the ellipse inscribed in the template's box.
+    outlines : sequence of Outline, optional
+        One per posture, each of as many points (their sums compare); a particle uses its
+        posture's.  Empty: the ellipse.
+    """
 
     points: int = 20
     reach: int = 8
     sigma: float = 3.0
+    outlines: Sequence[Outline] = ()
 
-    def _outline(self) -> tuple[Array, Array]:
-        angles = np.linspace(0, 2 * np.pi, self.points, endpoint=False)
-        unit = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-        return unit / 2, unit  # on the box's inscribed ellipse; normals of a circle, scaled below
+    def __post_init__(self) -> None:
+        counts = {len(o.points) for o in self.outlines}
+        if len(counts) > 1:
+            raise ValueError(f"every posture's outline needs as many points, found {counts}")
 
     def fit(self, frame: Frame, x: Array, size: Size) -> None:
         return None
@@ -254,14 +313,25 @@ class ShapeCue:
     def adapt(self, frame: Frame, x: Array, size: Size) -> None:
         return None
 
-    def log_likelihood(self, frame: Frame, particles: Array, size: Size) -> Array:
-        outline, unit = self._outline()
-        scale = np.abs(particles[:, 2:3, None]) * np.asarray(size)
-        points = particles[:, None, :2] + scale * outline[None]
-        normals = unit / np.asarray(size)  # an ellipse's normal: the circle's over its axes
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-        d = _edge_distances(frame.edges, points, normals, self.reach)
-        return -np.sum(d**2, axis=1) / (2 * self.sigma**2)
+    def log_likelihood(
+        self, frame: Frame, particles: Array, size: Size, postures: Postures | None = None
+    ) -> Array:
+        outlines = self.outlines or (ellipse_outline(self.points),)
+        which = np.zeros(len(particles), np.intp) if postures is None else postures
+        if which.max(initial=0) >= len(outlines):
+            raise ValueError(f"posture {which.max()} has no outline (there are {len(outlines)})")
+        out = np.empty(len(particles))
+        for posture in np.unique(which):
+            mine = which == posture
+            outline = outlines[posture]
+            scale = np.abs(particles[mine, 2:3, None]) * np.asarray(size)
+            points = particles[mine, None, :2] + scale * outline.points[None]
+            # a normal under the template's scaling by size: the template's over its axes
+            normals = outline.normals / np.asarray(size)
+            normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+            d = _edge_distances(frame.edges, points, normals, self.reach)
+            out[mine] = -np.sum(d**2, axis=1) / (2 * self.sigma**2)
+        return out
 
 
 # -- motion ---------------------------------------------------------------------------
@@ -294,7 +364,9 @@ class MotionCue:
     def adapt(self, frame: Frame, x: Array, size: Size) -> None:
         return None
 
-    def log_likelihood(self, frame: Frame, particles: Array, size: Size) -> Array:
+    def log_likelihood(
+        self, frame: Frame, particles: Array, size: Size, postures: Postures | None = None
+    ) -> Array:
         if frame.moving is None:
             return np.zeros(len(particles))
         shares = self._shares(frame, particles, size)
@@ -365,6 +437,10 @@ class ParticleTracker:
         One: CONDENSATION; several: the mixed state, with ``transitions``.
     transitions : ndarray (models, models), optional
         T[i, j] = P(l_k = j | l_k−1 = i); rows sum to one.
+    posture_transitions : ndarray (postures, postures), optional
+        The posture's chain, as ``transitions``; its size is the number of postures the
+        posture-aware cues know (none: one posture).  The first frame's posture is
+        unknown: the particles start spread evenly over them.
     jumps : float
         The chance per frame that the target reappears anywhere in the image (a person
         who jumps, or comes back): the share of p(x0) in the state's prior.
@@ -376,10 +452,14 @@ class ParticleTracker:
     weights_ : ndarray (N,)
     models_ : ndarray of int (N,)
         Each particle's motion model.
+    postures_ : ndarray of int (N,)
+        Each particle's posture.
     x : ndarray (5,)
         The estimate: the weighted mean of the particles of the heaviest model (eq. 4).
     model_ : int
         The heaviest model l̂.
+    posture_ : int
+        The heaviest posture ĉ.
     """
 
     def __init__(
@@ -393,17 +473,15 @@ class ParticleTracker:
         transitions: Array | None = None,
         jumps: float = 0.05,
         seed: int = 0,
+        posture_transitions: Array | None = None,
     ) -> None:
         if particles < 1:
             raise ValueError(f"particles must be at least 1, found {particles}")
         if not models:
             raise ValueError("a particle tracker needs at least one motion model")
-        T = np.eye(1) if transitions is None else np.asarray(transitions, dtype=float)
-        if T.shape != (len(models), len(models)) or not np.allclose(T.sum(axis=1), 1.0):
-            raise ValueError(
-                f"transitions must be a {len(models)} × {len(models)} matrix whose rows sum "
-                f"to one, found {T.tolist()}"
-            )
+        T = _chain(transitions, len(models), "transitions")
+        postures = 1 if posture_transitions is None else np.shape(posture_transitions)[0]
+        self.posture_transitions = _chain(posture_transitions, postures, "posture_transitions")
         if not 0 <= strategy.importance + strategy.prior <= 1:
             raise ValueError(f"the strategy's shares must sum to at most one, found {strategy}")
         self.size = (float(size[0]), float(size[1]))
@@ -415,7 +493,8 @@ class ParticleTracker:
         self.particles_ = np.tile(x0, (particles, 1))
         self.weights_ = np.full(particles, 1.0 / particles)
         self.models_ = np.zeros(particles, dtype=np.intp)
-        self.x, self.model_ = x0, 0
+        self.postures_ = np.arange(particles, dtype=np.intp) % postures
+        self.x, self.model_, self.posture_ = x0, 0, 0
 
     def fit(self, frame: Frame) -> ParticleTracker:
         """The cues' references from the first frame, at the start."""
@@ -430,10 +509,11 @@ class ParticleTracker:
         """Resample, draw from the strategy's mixture, weight by the cues, estimate."""
         n = len(self.particles_)
         chosen = systematic(self.weights_, self.rng)
-        before, before_models = self.particles_[chosen], self.models_[chosen]
-        # each particle's next model from its row of T (eq. 3's first draw)
-        rows = np.cumsum(self.transitions[before_models], axis=1)
-        models = np.minimum((self.rng.random((n, 1)) > rows).sum(axis=1), len(self.models) - 1)
+        before = self.particles_[chosen]
+        models = self._next(self.transitions, self.models_[chosen])  # eq. 3's first draw
+        postures = self.postures_[chosen]
+        if len(self.posture_transitions) > 1:  # one posture draws nothing: the same stream
+            postures = self._next(self.posture_transitions, postures)
         predicted = self._move(before, models)
         kind = self.rng.choice(3, size=n, p=self._shares(detections))
         moved = predicted.copy()
@@ -441,7 +521,8 @@ class ParticleTracker:
             moved[kind == 1] = self._from_detections(detections, before[kind == 1])
         if np.any(kind == 2):
             moved[kind == 2] = self._from_prior(frame, int(np.sum(kind == 2)))
-        logs = sum((cue.log_likelihood(frame, moved, self.size) for cue in self.cues),
+        known = postures if len(self.posture_transitions) > 1 else None
+        logs = sum((cue.log_likelihood(frame, moved, self.size, known) for cue in self.cues),
                    np.zeros(n))  # fmt: skip
         # the likelihood times the prior density over the proposal's density (eq. of
         # §II-C.1); the prior lets the target reappear anywhere with the chance ``jumps``,
@@ -458,15 +539,21 @@ class ParticleTracker:
                 proposal = proposal + shares[1] * _mixture_density(moved[:, :2], detections)
             logs += np.log(np.maximum(prior, 1e-300)) - np.log(np.maximum(proposal, 1e-300))
         weights = np.exp(logs - logs.max())
-        self.particles_, self.models_ = moved, models
+        self.particles_, self.models_, self.postures_ = moved, models, postures
         self.weights_ = weights / weights.sum()
         mass = np.bincount(models, weights=self.weights_, minlength=len(self.models))
         self.model_ = int(np.argmax(mass))  # eq. 4
+        self.posture_ = int(np.argmax(np.bincount(postures, weights=self.weights_)))
         mine = models == self.model_
         self.x = self.weights_[mine] @ moved[mine] / self.weights_[mine].sum()
         for cue in self.cues:
             cue.adapt(frame, self.x, self.size)
         return self.x
+
+    def _next(self, T: Array, before: NDArray[np.intp]) -> NDArray[np.intp]:
+        """Each particle's next index of a Markov chain from its row of ``T``."""
+        rows = np.cumsum(T[before], axis=1)
+        return np.minimum((self.rng.random((len(before), 1)) > rows).sum(axis=1), len(T) - 1)
 
     def _shares(self, detections: Sequence[Detection]) -> Array:
         importance = self.strategy.importance if detections else 0.0
@@ -511,6 +598,17 @@ class ParticleTracker:
         keep = np.array([m.keep for m in self.models])[models]
         noise = np.array([m.noise for m in self.models])[models][:, :2]
         return _gaussian_mixture(positions, before[:, :2] + keep * before[:, 3:5], noise)
+
+
+def _chain(T: Array | None, states: int, name: str) -> Array:
+    """A Markov chain's transition matrix, checked (None: a chain of one state)."""
+    out = np.eye(1) if T is None else np.asarray(T, dtype=float)
+    if out.shape != (states, states) or not np.allclose(out.sum(axis=1), 1.0) or np.any(out < 0):
+        raise ValueError(
+            f"{name} must be a {states} × {states} matrix of chances whose rows sum to one, "
+            f"found {out.tolist()}"
+        )
+    return out
 
 
 @njit(cache=True)
