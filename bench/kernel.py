@@ -95,6 +95,10 @@ SEED_COST = [(1.0, 1.0), (12.5 / 2.5, 7.2 / 2.1), (16.7 / 2.5, 8.9 / 2.1), (29.2
 
 #: The fewest frames an appearance must last to be tracked (1 s).
 SHORTEST = 15
+#: Passes of Table 2's condition per scheme: its cost is the fastest pass's, the others'
+#: excess being the machine's (as timeit advises; on this shared machine the same code's
+#: passes differ by up to a third).
+TIMED_PASSES = 3
 
 #: The truth's tracks of a frame by id: a person's (10, 20, …: his box and his pixels'
 #: ellipse), his head's (11, 21, …) and his hands'.
@@ -247,12 +251,14 @@ def _sequence(name: str, motion: np.ndarray) -> Runs:
         seen = [_observed(frames, stay, condition) for stay in stays]
         timed = SCHEMES | (TIMED_ONLY if condition == CONDITIONS[1] else {})
         for scheme in timed:
-            with threadpool_limits(1):  # one core: BLAS threads would take the other's
-                runs = [_track(frames, stay, scheme, o, motion)
-                        for stay, o in zip(stays, seen, strict=True)]  # fmt: skip
-            if scheme in SCHEMES:
-                out.overlaps[scheme, condition] = [o for overlaps, _ in runs for o in overlaps]
-            out.seconds[scheme, condition] = sum(t for _, t in runs)
+            passes = []
+            for _ in range(TIMED_PASSES if condition == CONDITIONS[1] else 1):
+                with threadpool_limits(1):  # one core: BLAS threads would take the other's
+                    passes.append([_track(frames, stay, scheme, o, motion)
+                                   for stay, o in zip(stays, seen, strict=True)])  # fmt: skip
+            if scheme in SCHEMES:  # every pass tracks the same (the trackers are seeded)
+                out.overlaps[scheme, condition] = [o for overlaps, _ in passes[0] for o in overlaps]
+            out.seconds[scheme, condition] = min(sum(t for _, t in runs) for runs in passes)
     return out
 
 
@@ -308,8 +314,9 @@ def run() -> str:
         for (scheme, t), seed_cost in zip(per_frame.items(), seed_costs, strict=True)
     ]
     out.append(table(
-        "Table 2: the tracker's cost per 320×240 frame, colour + foreground, one core each "
-        "for two sequences at once (the seed's relative cost: theoretical / measured with "
+        "Table 2: the tracker's cost per 320×240 frame, colour + foreground, the fastest of "
+        f"{TIMED_PASSES} passes, one core each for two sequences at once (the seed's relative "
+        "cost: theoretical / measured with "
         "64 bins, to its extended mean-shift Kalman filter); targets: the Kalman filter "
         "≥ 500 frames per second, particle filters with 200 particles ≥ 200",
         ["Scheme", "per frame", "frames per second", "relative to the Kalman filter", "seed"],

@@ -148,9 +148,8 @@ class SearchResult:
         return moments_of(self.state)[1]
 
 
-# The compiled part.  A state is passed as its five numbers, the features as a tuple of
-# bin images, their targets as the rows of one matrix (zero-padded to the most bins) and
-# their 1/σ² as a vector.
+# The compiled part.  A state is passed as its five numbers, the features as the three
+# parts of their Observation.
 
 
 @njit(cache=True)
@@ -183,12 +182,17 @@ def _span(start: float, step: float, cut: float, last: int) -> tuple[int, int]:
 
 @njit(cache=True)
 def _window(
-    height: int, width: int, s: Array, cut: float, max_samples: int
-) -> tuple[NDArray[np.intp], NDArray[np.intp], Array, float]:
-    """The samples of the region of ``s``: the pixels within ``cut`` σ of θ along each
-    principal axis of V, on a grid fixed to the image with a step that keeps them at
-    most about ``max_samples``.  Returns their rows, their columns, their kernel weights
-    N(x; θ, V) (eq. 4), each times the pixels a sample stands for, and |V|^(1/2)."""
+    bins: tuple[Bins, ...], s: Array, cut: float, max_samples: int, histogram: Array, keep: bool
+) -> tuple[NDArray[np.intp], NDArray[np.intp], Array, NDArray[np.intp], float]:
+    """Visits the samples of the region of ``s``: the pixels within ``cut`` σ of θ along
+    each principal axis of V, on a grid fixed to the image with a step that keeps them at
+    most about ``max_samples``, each weighted by the kernel N(x; θ, V) (eq. 4) times the
+    pixels it stands for.  Adds each sample's weight to its bin of every feature in
+    ``histogram`` (features × bins) as it goes.  With ``keep`` it also returns the samples,
+    which a search's shift reads again: their rows, columns, weights and bins in every
+    feature (features × samples); without, empty arrays (a likelihood needs the histogram
+    alone).  Returns them and |V|^(1/2)."""
+    height, width = bins[0].shape
     u, v, v00, v01, v11 = _moments(s)
     c, sn, first_variance, second_variance = _principal(v00, v01, v11)
     a, b = math.sqrt(max(first_variance, 1e-12)), math.sqrt(max(second_variance, 1e-12))
@@ -200,9 +204,10 @@ def _window(
     u1 = min(math.floor(u + extent_u), width - 1)
     v1 = min(math.floor(v + extent_v), height - 1)
     columns_per_row = max((u1 - u0) // step + 1, 0)
-    size = max((v1 - v0) // step + 1, 0) * columns_per_row
+    size = max((v1 - v0) // step + 1, 0) * columns_per_row if keep else 0
     rows, columns = np.empty(size, np.intp), np.empty(size, np.intp)
     kernel = np.empty(size)
+    values = np.empty((len(bins), size), np.intp)
     norm = step * step / (2.0 * math.pi * a * b)
     # the whitened coordinates p, q of a pixel change by dp, dq from column to column, so
     # the kernel does too, by a factor that itself changes by a constant factor
@@ -221,47 +226,30 @@ def _window(
         weight = norm * math.exp(-0.5 * (p * p + q * q))
         ratio = math.exp(-(p * dp + q * dq) - 0.5 * (dp * dp + dq * dq))
         for k in range(first, last + 1):
-            rows[n], columns[n], kernel[n] = row, u0 + k * step, weight
+            column = u0 + k * step
+            for f in range(len(bins)):
+                value = bins[f][row, column]
+                histogram[f, value] += weight
+                if keep:
+                    values[f, n] = value
+            if keep:
+                rows[n], columns[n], kernel[n] = row, column, weight
+                n += 1
             weight *= ratio
             ratio *= decay
-            n += 1
-    return rows[:n], columns[:n], kernel[:n], a * b
+    return rows[:n], columns[:n], kernel[:n], values[:, :n], a * b
 
 
 @njit(cache=True)
-def _samples(
-    bins: tuple[Bins, ...], s: Array, cut: float, max_samples: int
-) -> tuple[NDArray[np.intp], NDArray[np.intp], Array, float, NDArray[np.intp]]:
-    """The samples of ``s`` (see :func:`_window`) and each one's bin in every feature
-    (features × samples): a search reads them twice, for the histogram and the shift."""
-    height, width = bins[0].shape
-    rows, columns, kernel, root = _window(height, width, s, cut, max_samples)
-    values = np.empty((len(bins), len(kernel)), np.intp)
-    for f in range(len(bins)):
-        image = bins[f]
-        for i in range(len(kernel)):
-            values[f, i] = image[rows[i], columns[i]]
-    return rows, columns, kernel, root, values
-
-
-@njit(cache=True)
-def _histogram_of(kernel: Array, root: float, values: NDArray[np.intp], count: int,
-                  gamma: float) -> Array:  # fmt: skip
-    """r(I, s) of eq. 4 for every feature from the samples: row f is feature f's."""
-    out = np.zeros((values.shape[0], count))
-    for f in range(values.shape[0]):
-        for i in range(len(kernel)):
-            out[f, values[f, i]] += kernel[i]
-    return out * root**gamma  # |V|^(γ/2)
-
-
-@njit(cache=True)
-def _histograms(
-    bins: tuple[Bins, ...], count: int, s: Array, cut: float, gamma: float, max_samples: int
-) -> Array:
-    """r(I, s) of eq. 4 for every feature: row f is feature f's kernel histogram."""
-    _, _, kernel, root, values = _samples(bins, s, cut, max_samples)
-    return _histogram_of(kernel, root, values, count, gamma)
+def _measure(
+    bins: tuple[Bins, ...], count: int, s: Array, cut: float, gamma: float, max_samples: int,
+    keep: bool,
+) -> tuple[Array, NDArray[np.intp], NDArray[np.intp], Array, NDArray[np.intp]]:  # fmt: skip
+    """r(I, s) of eq. 4 for every feature (row f is feature f's kernel histogram) and, with
+    ``keep``, the samples it was made of (see :func:`_window`)."""
+    histogram = np.zeros((len(bins), count))
+    rows, columns, kernel, values, root = _window(bins, s, cut, max_samples, histogram, keep)
+    return histogram * root**gamma, rows, columns, kernel, values  # |V|^(γ/2)
 
 
 @njit(cache=True)
@@ -348,8 +336,7 @@ def _search(
     beta = 1.0 / (1.0 - gamma)
     s = start.copy()
     # each state's samples and histogram, made once: its likelihood and its shift read them
-    rows, columns, kernel, root, values = _samples(bins, s, cut, max_samples)
-    r = _histogram_of(kernel, root, values, count, gamma)
+    r, rows, columns, kernel, values = _measure(bins, count, s, cut, gamma, max_samples, True)
     current = _similarity(r, targets, inverse_variance)
     for iteration in range(1, max_iterations + 1):
         total, u, v, c00, c01, c11 = _shift(
@@ -358,14 +345,16 @@ def _search(
         if total <= 0.0:
             return s, current, iteration - 1, False, -1
         step = _state(u, v, beta * c00, beta * c01, beta * c11, min_size)  # eqs. 16–17
-        rows, columns, kernel, root, values = _samples(bins, step, cut, max_samples)
-        new_r = _histogram_of(kernel, root, values, count, gamma)
+        new_r, rows, columns, kernel, values = _measure(
+            bins, count, step, cut, gamma, max_samples, True
+        )
         new = _similarity(new_r, targets, inverse_variance)
         halvings = 0
         while line_search and new < current and halvings < 5:
             step = (s + step) / 2.0  # halfway back along the step
-            rows, columns, kernel, root, values = _samples(bins, step, cut, max_samples)
-            new_r = _histogram_of(kernel, root, values, count, gamma)
+            new_r, rows, columns, kernel, values = _measure(
+                bins, count, step, cut, gamma, max_samples, True
+            )
             new = _similarity(new_r, targets, inverse_variance)
             halvings += 1
         moved = _outline_shift(s, step)
@@ -385,14 +374,31 @@ def _similarities(
 ) -> Array:  # fmt: skip
     out = np.empty(states.shape[0])
     for i in range(states.shape[0]):
-        r = _histograms(bins, targets.shape[1], states[i], cut, gamma, max_samples)
+        r = _measure(bins, targets.shape[1], states[i], cut, gamma, max_samples, False)[0]
         out[i] = _similarity(r, targets, inverse_variance)
     return out
 
 
-def _compiled(features: Sequence[Feature]) -> tuple[tuple[Bins, ...], Array, Array]:
-    """The features as the compiled functions take them: the bin images, the targets as
-    the rows of one zero-padded matrix, and 1/σ² of each."""
+@dataclass(frozen=True)
+class Observation:
+    """A frame's features as the compiled functions read them: the bin images, the targets
+    as the rows of one zero-padded matrix, and 1/σ² of each.  :func:`observe` makes it;
+    a tracker that searches and weighs several times a frame makes it once."""
+
+    bins: tuple[Bins, ...]
+    targets: Array
+    inverse_variance: Array
+
+
+#: What the searches and the likelihoods take: the features, or their observation.
+Features = Sequence[Feature] | Observation
+
+
+def observe(features: Features) -> Observation:
+    """The features' observation (an observation is its own).  Raises ValueError for no
+    feature or features of images of different sizes."""
+    if isinstance(features, Observation):
+        return features
     if not features:
         raise ValueError("no feature to compare with")
     shape = features[0].bins.shape
@@ -402,34 +408,33 @@ def _compiled(features: Sequence[Feature]) -> tuple[tuple[Bins, ...], Array, Arr
     targets = np.zeros((len(features), max(f.count for f in features)))
     for row, f in zip(targets, features, strict=True):
         row[: f.count] = f.target
-    return bins, targets, np.array([1.0 / f.sigma**2 for f in features])
+    return Observation(bins, targets, np.array([1.0 / f.sigma**2 for f in features]))
 
 
 def histogram(bins: Bins, count: int, s: Array, criteria: Criteria = DEFAULT) -> Array:
     """r(I, s) of eq. 4: the kernel-weighted count of each bin in the ellipse of ``s``."""
     image = (np.ascontiguousarray(bins, dtype=np.intp),)
     state = np.asarray(s, dtype=float)
-    return _histograms(image, count, state, criteria.cut, criteria.gamma, criteria.max_samples)[0]
+    return _measure(image, count, state, criteria.cut, criteria.gamma, criteria.max_samples,
+                    False)[0][0]  # fmt: skip
 
 
-def log_likelihood(features: Sequence[Feature], s: Array, criteria: Criteria = DEFAULT) -> float:
+def log_likelihood(features: Features, s: Array, criteria: Criteria = DEFAULT) -> float:
     """log L(s): the Bhattacharyya terms Σ √r_m √o_m / σ² of every feature (eqs. 5–6)."""
     return float(log_likelihoods(features, np.asarray(s, dtype=float)[None], criteria)[0])
 
 
-def log_likelihoods(
-    features: Sequence[Feature], states: Array, criteria: Criteria = DEFAULT
-) -> Array:
+def log_likelihoods(features: Features, states: Array, criteria: Criteria = DEFAULT) -> Array:
     """:func:`log_likelihood` of each row of ``states`` (n, 5)."""
-    bins, targets, inverse_variance = _compiled(features)
+    seen = observe(features)
     return _similarities(
-        bins, targets, inverse_variance, np.ascontiguousarray(states, dtype=float),
+        seen.bins, seen.targets, seen.inverse_variance, np.ascontiguousarray(states, dtype=float),
         criteria.cut, criteria.gamma, criteria.max_samples,
     )  # fmt: skip
 
 
 def extended_mean_shift(
-    features: Sequence[Feature],
+    features: Features,
     start: Array,
     criteria: Criteria = DEFAULT,
     known: Array | None = None,
@@ -446,13 +451,16 @@ def extended_mean_shift(
     ValueError when the start is not an ellipse.
     """
     s = np.asarray(start, dtype=float)
-    state_of(*moments_of(s))  # checks V
-    bins, targets, inverse_variance = _compiled(features)
+    # V = UᵀU (eq. 3) is positive definite exactly when U's diagonal has no zero
+    if s.shape != (5,) or not np.all(np.isfinite(s)) or s[2] * s[3] == 0:
+        raise ValueError(f"the start {s.tolist()} is no ellipse: five finite numbers, "
+                         "its scales not zero")  # fmt: skip
+    seen = observe(features)
     modes = np.zeros((0, 5)) if known is None else np.asarray(known, dtype=float).reshape(-1, 5)
     state, value, iterations, converged, joined = _search(
-        bins, targets, inverse_variance, s.copy(), criteria.max_iterations, criteria.tolerance,
-        criteria.gamma, criteria.cut, criteria.line_search, criteria.min_size,
-        criteria.max_samples, np.ascontiguousarray(modes), float(join),
+        seen.bins, seen.targets, seen.inverse_variance, s.copy(), criteria.max_iterations,
+        criteria.tolerance, criteria.gamma, criteria.cut, criteria.line_search,
+        criteria.min_size, criteria.max_samples, np.ascontiguousarray(modes), float(join),
     )  # fmt: skip
     return SearchResult(
         state, float(value), int(iterations), bool(converged), None if joined < 0 else joined

@@ -30,11 +30,12 @@ from services.perception.kernel import (
     DEFAULT,
     Array,
     Criteria,
-    Feature,
+    Features,
     SearchResult,
     extended_mean_shift,
     log_likelihoods,
     moments_of,
+    observe,
 )
 
 #: Standard deviations of the random walk per frame: position (pixels), then scale_x,
@@ -44,10 +45,13 @@ MOTION = np.array([4.0, 4.0, 0.6, 0.6, 0.4])
 #: Steps of the second differences that measure the likelihood's curvature.
 CURVATURE_STEPS = np.array([1.0, 1.0, 0.5, 0.5, 0.5])
 #: The particle filters' criteria: a histogram samples at most 500 pixels, half a single
-#: search's budget.  The filter weighs hundreds of hypotheses, so each may be measured
-#: more coarsely; the cost halves and the tracks are as good (bench/kernel.py), where the
-#: Kalman filter, which rests on one search, lost ground on colour alone.
-PARTICLE_CRITERIA = Criteria(max_samples=500)
+#: search's budget, and a mode search stops once its outline moves less than 0.2 px, four
+#: times a single search's tolerance.  The filter weighs hundreds of hypotheses, so each
+#: may be measured more coarsely, and the proposal's modes only centre the particles'
+#: moves, which spread by their covariance: the tracks are as good (bench/kernel.py) in
+#: two thirds of the iterations, where the Kalman filter, which rests on one search, lost
+#: ground on colour alone with 500 samples.
+PARTICLE_CRITERIA = Criteria(max_samples=500, tolerance=0.2)
 
 
 @dataclass(frozen=True)
@@ -60,19 +64,22 @@ class Laplace:
     iterations: int
 
 
-def laplace(features: Sequence[Feature], start: Array, criteria: Criteria = DEFAULT) -> Laplace:
+def laplace(features: Features, start: Array, criteria: Criteria = DEFAULT) -> Laplace:
     """The mode nearest ``start`` and the inverse of the likelihood's curvature there,
     axis by axis (second differences; a flat or concave-up axis gets a wide variance)."""
-    return laplace_at(features, extended_mean_shift(features, start, criteria), criteria)
+    seen = observe(features)
+    return laplace_at(seen, extended_mean_shift(seen, start, criteria), criteria)
 
 
-def laplace_at(
-    features: Sequence[Feature], found: SearchResult, criteria: Criteria = DEFAULT
-) -> Laplace:
+#: The states around a mode where the curvature is measured: + and − each step.
+_AROUND = np.vstack([np.diag(CURVATURE_STEPS), -np.diag(CURVATURE_STEPS)])
+
+
+def laplace_at(features: Features, found: SearchResult, criteria: Criteria = DEFAULT) -> Laplace:
     """:func:`laplace` at the end of a search already made."""
     s, centre = found.state, found.log_likelihood
-    steps = np.diag(CURVATURE_STEPS)
-    up, down = np.split(log_likelihoods(features, np.vstack([s + steps, s - steps]), criteria), 2)
+    around = log_likelihoods(features, s + _AROUND, criteria)
+    up, down = around[: len(s)], around[len(s) :]
     curvature = -(up - 2 * centre + down) / CURVATURE_STEPS**2
     variances = np.where(curvature > 1e-6, 1.0 / np.maximum(curvature, 1e-6), 1e6)
     return Laplace(s, np.diag(variances), centre, found.iterations)
@@ -110,7 +117,7 @@ class KalmanTracker:
         """Eq. 18 with A = I: the mean stays, the covariance grows by Q."""
         self.P = self.P + self.Q
 
-    def update(self, features: Sequence[Feature]) -> Array:
+    def update(self, features: Features) -> Array:
         """Eqs. 20–22 with the Laplace approximation searched from the predicted mean."""
         seen = laplace(features, self.x, self.criteria)
         self.x, self.P, _ = _kalman(self.x, self.P, seen)
@@ -231,7 +238,7 @@ class MixtureKalmanTracker:
         for c in self.components_:
             c.covariance = c.covariance + self.Q
 
-    def update(self, features: Sequence[Feature]) -> Array:
+    def update(self, features: Features) -> Array:
         """Modes from K starts, the K × K(z) Kalman updates, K of them kept by weight."""
         found = self._modes(features)
         rho = _mode_weights(found)
@@ -255,13 +262,15 @@ class MixtureKalmanTracker:
         self.x = max(self.components_, key=lambda c: c.weight).mean.copy()
         return self.x
 
-    def _modes(self, features: Sequence[Feature]) -> list[Laplace]:
+    def _modes(self, features: Features) -> list[Laplace]:
         weights = np.array([c.weight for c in self.components_])
         weights /= weights.sum()
 
+        pick = _picker(self.rng, weights)
+
         def predicted() -> Array:
-            c = self.components_[self.rng.choice(len(weights), p=weights)]
-            return _valid(_draw(self.rng, c.mean, c.covariance))
+            c = self.components_[pick()]
+            return _valid(_draw(self.rng, c.mean, np.linalg.cholesky(c.covariance)))
 
         best = self.components_[int(np.argmax(weights))].mean
         return modes_from(
@@ -270,7 +279,7 @@ class MixtureKalmanTracker:
 
 
 def modes_from(
-    features: Sequence[Feature],
+    features: Features,
     count: int,
     alpha: float,
     predicted: Callable[[], Array],
@@ -283,7 +292,8 @@ def modes_from(
     in the shape of the state ``shape``; a search that comes or ends within 2 px of a mode
     found already stops there and counts as that mode (most starts climb the same hill;
     only a new mode's curvature is measured)."""
-    height, width = features[0].bins.shape[:2]
+    seen = observe(features)
+    height, width = seen.bins[0].shape[:2]
     found: list[Laplace] = []
     for _ in range(count):
         if rng.random() < alpha:
@@ -292,9 +302,9 @@ def modes_from(
             start = np.asarray(shape, dtype=float).copy()
             start[:2] = rng.uniform([0, 0], [width, height])
         known = np.array([f.mode for f in found]) if found else None
-        end = extended_mean_shift(features, start, criteria, known=known, join=2.0)
+        end = extended_mean_shift(seen, start, criteria, known=known, join=2.0)
         if end.joined is None:
-            found.append(laplace_at(features, end, criteria))
+            found.append(laplace_at(seen, end, criteria))
     return found
 
 
@@ -364,6 +374,7 @@ class BootstrapParticleFilter:
         if particles < 1:
             raise ValueError(f"particles must be at least 1, found {particles}")
         self.Q = _motion(Q)
+        self._walk = np.linalg.cholesky(self.Q)  # Q's factor, for every frame's draws
         self.criteria = criteria
         self.rng = np.random.default_rng(seed)
         self.particles_ = np.tile(np.asarray(start, dtype=float), (particles, 1))
@@ -372,9 +383,9 @@ class BootstrapParticleFilter:
 
     def predict(self) -> None:
         """Each particle takes a step of the random walk (eq. 29's proposal)."""
-        self.particles_ = _valid(_draw(self.rng, self.particles_, self.Q))
+        self.particles_ = _valid(_draw(self.rng, self.particles_, self._walk))
 
-    def update(self, features: Sequence[Feature]) -> Array:
+    def update(self, features: Features) -> Array:
         """Weights ∝ the likelihood of each particle; the estimate; resampling if needed."""
         logs = log_likelihoods(features, self.particles_, self.criteria)
         weights = self.weights_ * np.exp(logs - logs.max())
@@ -419,19 +430,21 @@ class MeanShiftParticleFilter(BootstrapParticleFilter):
     ) -> None:
         super().__init__(start, particles, Q, criteria, seed)
         self.modes, self.alpha, self.defensive = modes, alpha, defensive
+        self._walk_inverse = np.linalg.inv(self.Q)
         self._previous = self.particles_.copy()
 
     def predict(self) -> None:
         """The proposal needs the frame: the move happens in :meth:`update`."""
         self._previous = self.particles_.copy()
 
-    def update(self, features: Sequence[Feature]) -> Array:
-        found = self._modes(features)
+    def update(self, features: Features) -> Array:
+        seen = observe(features)  # once for the searches and the particles
+        found = self._modes(seen)
         before = self._previous
         n, dim = before.shape
         # each mode's product with the random walk from a particle is a Gaussian whose
         # covariance does not depend on the particle; the random walk alone is the last
-        Q_inv = np.linalg.inv(self.Q)
+        Q_inv = self._walk_inverse
         modes = np.array([m.mode for m in found])  # (M, dim)
         R = np.array([m.covariance for m in found])  # (M, dim, dim)
         R_inv = np.linalg.inv(R)
@@ -457,8 +470,8 @@ class MeanShiftParticleFilter(BootstrapParticleFilter):
         proposal = np.sum(
             mixture.T * np.exp(_log_normal(moved[None] - component_means, factors)), axis=0
         )
-        likelihood = log_likelihoods(features, moved, self.criteria)
-        prior = _log_gaussian(moved, before, self.Q)
+        likelihood = log_likelihoods(seen, moved, self.criteria)
+        prior = _log_normal(moved - before, self._walk)
         log_weights = (
             np.log(np.maximum(self.weights_, 1e-300)) + likelihood + prior
             - np.log(np.maximum(proposal, 1e-300))
@@ -470,21 +483,31 @@ class MeanShiftParticleFilter(BootstrapParticleFilter):
         self._resample()
         return self.x
 
-    def _modes(self, features: Sequence[Feature]) -> list[Laplace]:
+    def _modes(self, features: Features) -> list[Laplace]:
+        pick = _picker(self.rng, self.weights_)
+
         def predicted() -> Array:
-            before = self._previous[self.rng.choice(len(self.weights_), p=self.weights_)]
-            return _valid(_draw(self.rng, before, self.Q))
+            return _valid(_draw(self.rng, self._previous[pick()], self._walk))
 
         return modes_from(
             features, self.modes, self.alpha, predicted, self.x, self.rng, self.criteria
         )
 
 
-def _draw(rng: np.random.Generator, mean: Array, covariance: Array) -> Array:
-    """A draw from N(mean, covariance) for the mean, or for each of its rows (by the
-    Cholesky factor: NumPy's multivariate_normal factors the covariance anew each call)."""
+def _draw(rng: np.random.Generator, mean: Array, factor: NDArray[np.floating]) -> Array:
+    """A draw from N(mean, L Lᵀ) for the mean, or for each of its rows, by the lower
+    Cholesky factor L (NumPy's multivariate_normal factors the covariance anew each call)."""
     noise = rng.standard_normal(np.shape(mean))
-    return mean + noise @ np.linalg.cholesky(covariance).T
+    return mean + noise @ factor.T
+
+
+def _picker(rng: np.random.Generator, weights: Array) -> Callable[[], int]:
+    """Draws of an index by ``weights``, each as ``rng.choice(len(weights), p=weights)``
+    draws it (the same cumulative sum and one uniform: the same stream), without summing
+    and checking the weights anew at each draw."""
+    cdf = np.cumsum(weights)
+    cdf /= cdf[-1]
+    return lambda: int(cdf.searchsorted(rng.random(), side="right"))
 
 
 def _valid(states: Array, least: float = 1.0) -> Array:

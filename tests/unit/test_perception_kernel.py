@@ -14,7 +14,9 @@ from services.perception.kernel import (
     histogram,
     hue_saturation_bins,
     log_likelihood,
+    log_likelihoods,
     moments_of,
+    observe,
     state_of,
     target_of,
 )
@@ -161,3 +163,23 @@ def test_a_search_that_nears_a_known_mode_stops_there_and_others_climb_on():
     # a known mode off its path leaves the search as it was
     apart = extended_mean_shift(features, start, known=elsewhere[None])
     assert apart.joined is None and apart.state == pytest.approx(alone.state)
+
+
+def test_a_frame_observed_once_gives_what_its_features_give_and_bad_features_are_named():
+    image, theta, V = player()
+    bins = hue_saturation_bins(image)
+    foreground = (np.abs(image.astype(int) - (60, 140, 60)).max(axis=2) > 60).astype(np.intp)
+    s = state_of(theta, V)
+    features = [Feature(bins, target_of(bins, COUNT, s)),
+                Feature(foreground, target_of(foreground, 2, s), sigma=0.05)]  # fmt: skip
+    seen = observe(features)
+    assert observe(seen) is seen and seen.targets.shape == (2, COUNT)
+    start = state_of(theta + np.array([8.0, -6.0]), V * 0.8)
+    once, again = extended_mean_shift(seen, start), extended_mean_shift(features, start)
+    assert np.array_equal(once.state, again.state) and once.iterations == again.iterations
+    states = np.vstack([s, start])
+    assert np.array_equal(log_likelihoods(seen, states), log_likelihoods(features, states))
+    with pytest.raises(ValueError, match="no feature"):
+        observe([])
+    with pytest.raises(ValueError, match="differ in size"):
+        observe([features[0], Feature(foreground[:10], features[1].target)])
