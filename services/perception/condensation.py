@@ -306,6 +306,8 @@ class ShapeCue:
         counts = {len(o.points) for o in self.outlines}
         if len(counts) > 1:
             raise ValueError(f"every posture's outline needs as many points, found {counts}")
+        # made once: the likelihood reads them for every particle of every frame
+        self._outlines = tuple(self.outlines) or (ellipse_outline(self.points),)
 
     def fit(self, frame: Frame, x: Array, size: Size) -> None:
         return None
@@ -316,7 +318,7 @@ class ShapeCue:
     def log_likelihood(
         self, frame: Frame, particles: Array, size: Size, postures: Postures | None = None
     ) -> Array:
-        outlines = self.outlines or (ellipse_outline(self.points),)
+        outlines = self._outlines
         which = np.zeros(len(particles), np.intp) if postures is None else postures
         if which.max(initial=0) >= len(outlines):
             raise ValueError(f"posture {which.max()} has no outline (there are {len(outlines)})")
