@@ -498,10 +498,16 @@ class Performance:
         noise = self.noise.at(t)
         pose = {name: pose[name] + noise[name] for name in _CHANNELS}
 
-        # Travel: a walk moves the pelvis along its heading at stride per cycle.
+        # Travel: a walk moves the pelvis along its heading at stride per cycle; one with a
+        # destination fits its stride to the way, so that it ends there, where the next
+        # step of a script starts (whole strides would leave up to half a stride to jump)
         position = self.start.copy()
         if self.spec.stride:
-            travelled = self.spec.stride * self.subject.shape.stature * self.subject.amplitude
+            travelled = (
+                float(np.linalg.norm(self.destination[:2] - self.start)) / self.cycles
+                if self.destination is not None
+                else self.spec.stride * self.subject.shape.stature * self.subject.amplitude
+            )
             done = min(max(into, 0.0), self.active) / self.period * travelled
             position = position + done * np.array([-np.sin(self.heading), np.cos(self.heading)])
         pitch, roll, yaw = pose.pop("torso")

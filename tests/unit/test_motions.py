@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from common.body import body_shape, feature_points, forward_kinematics, limit_violations
+from services.sensors.core import World
 from services.sensors.motions import ACTIVITIES, TABLE_I, Performance, Subject
+from services.sensors.scenario import parse_scenario
 
 RATE = 15.0
 SUBJECTS = (
@@ -109,9 +111,21 @@ def test_walk_goes_to_its_destination():
     start = points_of(p, 0.0)["sacroiliac"][:2]
     end = points_of(p, p.duration)["sacroiliac"][:2]
     assert np.linalg.norm(start - [4.0, -1.0]) < 0.05
-    # whole strides: the walk ends within half a stride of where it was sent
-    stride = 0.75 * SUBJECTS[1].shape.stature * SUBJECTS[1].amplitude
-    assert np.linalg.norm(end - [2.0, 0.0]) < stride / 2
+    # where it was sent (the pelvis sways a few centimetres about its path)
+    assert np.linalg.norm(end - [2.0, 0.0]) < 0.05
+
+
+def test_a_person_walks_without_jumping_from_one_step_to_the_next():
+    # 1.6 m is 1.2 strides of this subject: a whole stride short of it, he jumped the rest
+    world = World(parse_scenario({"name": "walks", "seed": 3, "duration": 8.0, "people": [{
+        "id": 1, "name": "walker", "stature": 1.75, "start": [2.8, -0.8], "script": [
+            {"activity": "walk", "to": [2.8, 0.8]}, {"activity": "walk", "to": [2.8, -0.8]}],
+    }]}, "walks"))  # fmt: skip
+    pelvis = np.array([frame.posture.root[:2, 3] for k in range(int(8.0 * RATE))
+                       for _, frame, _ in world.people_at(k / RATE)])  # fmt: skip
+    steps = np.linalg.norm(np.diff(pelvis, axis=0), axis=1)
+    assert steps.max() < 0.15  # 2.2 m/s at 15 Hz; the walk's own pace is under 1.5 m/s
+    assert np.linalg.norm(pelvis[-1] - [2.8, -0.8]) < 0.05
 
 
 def test_pointing_arm_aims_at_the_target():
