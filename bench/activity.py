@@ -2,14 +2,14 @@
 
 The protocol is the seed's (lines 6700–6960): the activity set of ``make data`` (11
 activities × 2 subjects × 10 sequences, ground-truth body), five random runs, each
-training on 6 sequences per activity with 4 more to validate and testing on the other
-10, every test activity frame rated correct / ambiguous / incorrect / missed by the 0.7
-firing rule.  Beside it, ours: how often a network fires on the idle frames around each
-performance (false alarms), trained as the seed (activity frames alone) and as the
-service's model is (the idle frames too); and the same table when the body comes from
-the pipeline, each sequence rendered as time-of-flight clouds and camera cues and
-tracked by the fusion service's tracker.  The plots go to ``bench/activity-learning.png``
-and ``bench/activity-beta.png``.
+training on 10 sequences per activity, validating on 4 others and testing on the last 6
+(the seed's sizes, lines 6717–6722), every test activity frame rated correct /
+ambiguous / incorrect / missed by the 0.7 firing rule.  Beside it, ours: how often a
+network fires on the idle frames around each performance (false alarms), trained as
+the seed (activity frames alone) and as the service's model is (the idle frames too);
+and the same table when the body comes from the pipeline, each sequence rendered as
+time-of-flight clouds and camera cues and tracked by the fusion service's tracker.
+The plots go to ``bench/activity-learning.png`` and ``bench/activity-beta.png``.
 """
 
 from __future__ import annotations
@@ -135,10 +135,7 @@ def _learning(sequences: list[Labelled]) -> str:
     curves: dict[str, list[float]] = {m.label: [] for m in methods}
     rows = []
     for size in SIZES:
-        results = evaluate(
-            sequences, methods, TABLE_I, runs=5, train_sequences=size,
-            validation_sequences=4, jobs=JOBS, test_sequences=6,
-        )  # fmt: skip
+        results = evaluate(sequences, methods, TABLE_I, runs=5, train_sequences=size, jobs=JOBS)
         for result in results:
             correct = result.mean_percent()
             curves[result.method.label].append(correct[0])

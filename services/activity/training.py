@@ -231,9 +231,9 @@ def evaluate(
     methods: Sequence[Method],
     activities: Sequence[str],
     runs: int = 5,
-    train_sequences: int = 6,
+    train_sequences: int = 10,
     validation_sequences: int = 4,
-    test_sequences: int | None = None,
+    test_sequences: int = 6,
     seed: int = 0,
     jobs: int = 1,
     progress: Progress | None = None,
@@ -241,7 +241,11 @@ def evaluate(
 ) -> list[Result]:
     """Every method trained (with ``rest``: on the idle frames too, see :func:`train`) and
     tested on the same ``runs`` random splits of the sequences of ``activities``, in
-    ``jobs`` processes (``progress`` then hears of each finished run only)."""
+    ``jobs`` processes (``progress`` then hears of each finished run only).
+
+    The sizes per activity are the seed's (lines 6717–6722): "a validation set of 4
+    sequences and a test set of 6 sequences", leaving "at most 10" of the 20 to train on.
+    """
     drawn = splits(
         [s for s in sequences if s.activity in activities], runs, train=train_sequences,
         validation=validation_sequences, test=test_sequences, seed=seed,

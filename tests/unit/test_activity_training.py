@@ -87,14 +87,14 @@ def test_the_primitive_set_misses_what_only_later_features_tell():
         _sequences(), [Method("primitive"), Method("all"), Method("mifs", 2)], ACTIVITIES, runs=2
     )
     primitive, everything, mifs = (r.mean_percent() for r in results)
-    # 118 inputs, 115 of them noise, learn from 400 frames less well than the two that tell
+    # 118 inputs, 115 of them noise, learn from 600 frames less well than the two that tell
     # (which leave about 2.3 % of frames on the wrong side: the columns are 4 σ apart)
     assert mifs[0] > 93 and 85 < everything[0] < mifs[0]
     # wave and clap are told by features 61 and 112, outside the primitive 45
     assert primitive[0] < 60
     for result in results:
         assert len(result.scores) == 2 and len(result.seconds) == 2
-        assert all(s.frames == 3 * 10 * 20 for s in result.scores)  # test activity frames
+        assert all(s.frames == 3 * 6 * 20 for s in result.scores)  # the 6 test sequences
         assert sum(result.mean_percent()) == pytest.approx(100.0)
     assert all(chosen["wave"][0] == SIGNATURE["wave"] for chosen in results[2].selected)
 
@@ -110,7 +110,7 @@ def test_learning_from_the_idle_frames_keeps_the_networks_quiet_on_them():
     assert rest.false_alarms_percent() < 5
     assert rest.mean_percent()[0] > 85
     assert rest.selected[0]["bow"] == (SIGNATURE["bow"], IDLE_SIGNATURE[1])
-    assert all(s.frames == 3 * 10 * 20 for s in rest.scores)  # idle frames are not rated
+    assert all(s.frames == 3 * 6 * 20 for s in rest.scores)  # idle frames are not rated
 
 
 def test_evaluation_in_two_processes_equals_one():
