@@ -338,8 +338,8 @@ class Performance:
 
     Build with :meth:`draw`; query with :meth:`at` (seconds from the start of the
     sequence).  Position and heading are in the world frame; ``target`` is the world
-    point a pointing arm aims at; ``destination`` where a walk goes (the walk then takes as
-    many cycles as the way needs).
+    point a pointing arm aims at; ``destination`` where a walk goes (the walk then takes the
+    whole cycles nearest the way's length in strides, each stride fitted to end there).
     """
 
     activity: str
