@@ -15,6 +15,7 @@ The plots go to ``bench/activity-learning.png`` and ``bench/activity-beta.png``.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -41,6 +42,17 @@ from services.sensors.motions import TABLE_I
 HERE = Path(__file__).parent
 DATA = Path(os.environ.get("HRI_DATA", "data")) / "activity"
 JOBS = os.cpu_count() or 1
+#: The features of the tracked bodies of each sequence, kept between runs (rendering and
+#: tracking the 240 sequences takes most of an hour), each file named by a digest of its
+#: sequence and of the code that renders, tracks and measures it.
+TRACKED = DATA.parent / "activity-tracked"
+ROOT = HERE.parent
+_TRACKING_CODE = hashlib.sha256(
+    b"".join(path.read_bytes() for path in sorted([
+        *ROOT.glob("services/fusion/*.py"), ROOT / "services/activity/features.py",
+        ROOT / "bench/fusion.py",
+    ]))
+).hexdigest()  # fmt: skip
 #: Training sequences per activity of the learning-speed analysis (seed Fig. 9), with 4
 #: to validate and 6 to test.
 SIZES = (2, 4, 6, 8, 10)
@@ -76,7 +88,28 @@ def _table_iii(sequences: list[Labelled], title: str) -> tuple[str, list[Result]
 def _tracked(sequence: Sequence) -> tuple[Labelled, int]:
     """A sequence as the pipeline sees it (the fusion tracker's body models from rendered
     clouds and camera cues, the features of those), and how many of its activity frames
-    had no tracked body (those are left out: nothing to recognise)."""
+    had no tracked body (those are left out: nothing to recognise).  Kept in
+    :data:`TRACKED` for the next run."""
+    key = hashlib.sha256((sequence.digest() + _TRACKING_CODE).encode()).hexdigest()[:16]
+    path = TRACKED / f"{sequence.name}-{key}.npz"
+    activity, subject = sequence.labels["activity"], sequence.labels["subject"]
+    if path.exists():
+        with np.load(path) as kept:
+            labelled = Labelled(sequence.name, activity, subject, kept["features"],
+                                kept["labels"], kept["phases"])  # fmt: skip
+            return labelled, int(kept["untracked"])
+    labelled, untracked = _track_sequence(sequence)
+    TRACKED.mkdir(parents=True, exist_ok=True)
+    for stale in TRACKED.glob(f"{sequence.name}-*.npz"):  # made by other code
+        stale.unlink()
+    partial = path.with_suffix(".part.npz")
+    np.savez(partial, features=labelled.features, labels=labelled.labels,
+             phases=labelled.phases, untracked=untracked)  # fmt: skip
+    partial.replace(path)
+    return labelled, untracked
+
+
+def _track_sequence(sequence: Sequence) -> tuple[Labelled, int]:
     tracker = BodyTracker()
     extractor = FeatureExtractor()
     rows, labels, phases, untracked = [], [], [], 0
