@@ -116,7 +116,7 @@ def test_walk_goes_to_its_destination():
 
 
 def test_a_person_walks_without_jumping_from_one_step_to_the_next():
-    # 1.6 m is 1.2 strides of this subject: a whole stride short of it, he jumped the rest
+    # 1.6 m is 1.2 of his strides: in whole strides he stopped 0.3 m short and jumped the rest
     world = World(parse_scenario({"name": "walks", "seed": 3, "duration": 8.0, "people": [{
         "id": 1, "name": "walker", "stature": 1.75, "start": [2.8, -0.8], "script": [
             {"activity": "walk", "to": [2.8, 0.8]}, {"activity": "walk", "to": [2.8, -0.8]}],
