@@ -4,9 +4,9 @@
 from the whole set (per activity, four sequences held out for validation), on the
 activity frames and, as every network's negatives, the idle ones, by one method; it
 writes the model file the service loads.  ``eval`` runs the seed's protocol (Table I's
-activities; five random runs, half the sequences to train and validate, half to test;
-the activity frames alone) for each method asked for and prints the frame ratings beside
-the seed's Table III.
+activities; five random runs, each with 10 sequences per activity to train, 4 to
+validate and 6 to test; the activity frames alone) for each method asked for and prints
+the frame ratings beside the seed's Table III.
 """
 
 from __future__ import annotations
@@ -170,10 +170,13 @@ def _eval(args: argparse.Namespace, stop: threading.Event) -> int:
 def table_iii(results: list[Any], seed: dict[Any, tuple[float, ...]], runs: int) -> str:
     """Our rows beside the seed's, as markdown, with how often a network fired on the
     idle frames (ours: the seed's data had none)."""
+    from services.activity.training import SIZES
+
     lines = [
-        f"Average recognition rate over {runs} run(s), % of test activity frames "
-        "(seed's Table III in brackets); false alarms: % of the idle frames with a network "
-        "firing",
+        f"Average recognition rate over {runs} run(s) of {SIZES.train} training, "
+        f"{SIZES.validation} validation and {SIZES.test} test sequences per activity, % of "
+        "test activity frames (seed's Table III in brackets); false alarms: % of the idle "
+        "frames with a network firing",
         "",
         "| Method | Correct | Ambiguous | Incorrect | Missed | False alarms |",
         "|---|---|---|---|---|---|",

@@ -94,6 +94,20 @@ TABLE_III: tuple[tuple[Method, tuple[float, float, float, float]], ...] = (
     (Method("hcfs", 5), (95.2, 0.9, 0.8, 3.1)),
 )
 
+
+@dataclass(frozen=True)
+class Sizes:
+    """Sequences per activity in each role of a run."""
+
+    train: int
+    validation: int
+    test: int
+
+
+#: The seed's (lines 6717–6722): "a validation set of 4 sequences and a test set of 6
+#: sequences", leaving "at most 10" of the 20 to train on.
+SIZES = Sizes(train=10, validation=4, test=6)
+
 #: The networks HCFS trains to score a candidate set: fewer iterations than the final
 #: network's, as the comparison between candidates needs no more.
 _HCFS_NETWORK = {"max_iter": 60, "patience": 10}
@@ -231,9 +245,9 @@ def evaluate(
     methods: Sequence[Method],
     activities: Sequence[str],
     runs: int = 5,
-    train_sequences: int = 10,
-    validation_sequences: int = 4,
-    test_sequences: int = 6,
+    train_sequences: int = SIZES.train,
+    validation_sequences: int = SIZES.validation,
+    test_sequences: int = SIZES.test,
     seed: int = 0,
     jobs: int = 1,
     progress: Progress | None = None,
@@ -243,8 +257,7 @@ def evaluate(
     tested on the same ``runs`` random splits of the sequences of ``activities``, in
     ``jobs`` processes (``progress`` then hears of each finished run only).
 
-    The sizes per activity are the seed's (lines 6717–6722): "a validation set of 4
-    sequences and a test set of 6 sequences", leaving "at most 10" of the 20 to train on.
+    The sizes per activity are the seed's (:data:`SIZES`).
     """
     drawn = splits(
         [s for s in sequences if s.activity in activities], runs, train=train_sequences,
