@@ -34,7 +34,7 @@ from common.recording import Recording
 from services.activity.dataset import Labelled, load_set
 from services.activity.features import FEATURES, BodyFrame, FeatureExtractor
 from services.activity.models import DEFAULT_MODEL, load
-from services.activity.training import TABLE_III, Method, Result, evaluate
+from services.activity.training import SIZES, TABLE_III, Method, Result, evaluate
 from services.fusion.core import BodyTracker, body_message
 from services.sensors.datasets import Sequence, activity_set
 from services.sensors.motions import TABLE_I
@@ -53,9 +53,9 @@ _TRACKING_CODE = hashlib.sha256(
         ROOT / "bench/fusion.py",
     ]))
 ).hexdigest()  # fmt: skip
-#: Training sequences per activity of the learning-speed analysis (seed Fig. 9), with 4
-#: to validate and 6 to test.
-SIZES = (2, 4, 6, 8, 10)
+#: Training sequences per activity of the learning-speed analysis (seed Fig. 9), with the
+#: seed's validation and test sequences (training.SIZES).
+LEARNING_SIZES = (2, 4, 6, 8, 10)
 BETAS = (0.0, 0.05, 0.1, 0.3, 0.6, 1.0)
 BINS = (5, 10, 20)
 
@@ -167,7 +167,7 @@ def _learning(sequences: list[Labelled]) -> str:
     methods = [Method("primitive"), Method("all"), Method("mifs", 5), Method("mifs", 10)]
     curves: dict[str, list[float]] = {m.label: [] for m in methods}
     rows = []
-    for size in SIZES:
+    for size in LEARNING_SIZES:
         results = evaluate(sequences, methods, TABLE_I, runs=5, train_sequences=size, jobs=JOBS)
         for result in results:
             correct = result.mean_percent()
@@ -175,7 +175,7 @@ def _learning(sequences: list[Labelled]) -> str:
             rows.append([str(size), result.method.label, *(f"{v:.1f}" for v in correct)])
     figure, axes = plt.subplots(figsize=(6, 4))
     for label, values in curves.items():
-        axes.plot(SIZES, values, marker="o", label=label)
+        axes.plot(LEARNING_SIZES, values, marker="o", label=label)
     axes.set_xlabel("training sequences per activity")
     axes.set_ylabel("correct frames, %")
     axes.set_title("Learning speed (seed Fig. 9)")
@@ -185,8 +185,8 @@ def _learning(sequences: list[Labelled]) -> str:
     figure.savefig(HERE / "activity-learning.png", dpi=100, metadata={"Software": None})
     plt.close(figure)
     return table(
-        "Learning speed: five runs per size, 4 validation and 6 test sequences per activity "
-        "(plot: bench/activity-learning.png)",
+        f"Learning speed: five runs per size, {SIZES.validation} validation and {SIZES.test} "
+        "test sequences per activity (plot: bench/activity-learning.png)",
         ["Training sequences", "Method", "Correct", "Ambiguous", "Incorrect", "Missed"],
         rows,
     )
