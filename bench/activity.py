@@ -28,6 +28,7 @@ import numpy as np
 
 from bench.fusion import frames_of
 from bench.report import per_call, table, us
+from common.body import PARTS
 from common.messages import decode
 from common.messages.body import BodyModel
 from common.recording import Recording
@@ -42,14 +43,14 @@ from services.sensors.motions import TABLE_I
 HERE = Path(__file__).parent
 DATA = Path(os.environ.get("HRI_DATA", "data")) / "activity"
 JOBS = os.cpu_count() or 1
-#: The features of the tracked bodies of each sequence, kept between runs (rendering and
-#: tracking the 240 sequences takes most of an hour), each file named by a digest of its
-#: sequence and of the code that renders, tracks and measures it.
+#: The tracked bodies of each sequence, kept between runs (rendering and tracking the
+#: 220 sequences takes half an hour on two cores; their features, seconds), each file
+#: named by a digest of its sequence and of the code that renders and tracks it.
 TRACKED = DATA.parent / "activity-tracked"
 ROOT = HERE.parent
 _TRACKING_CODE = hashlib.sha256(
     b"".join(path.read_bytes() for path in sorted([
-        *ROOT.glob("services/fusion/*.py"), ROOT / "services/activity/features.py",
+        *ROOT.glob("services/fusion/*.py"), *ROOT.glob("common/messages/*.py"),
         ROOT / "bench/fusion.py",
     ]))
 ).hexdigest()  # fmt: skip
@@ -86,48 +87,67 @@ def _table_iii(sequences: list[Labelled], title: str) -> tuple[str, list[Result]
 
 
 def _tracked(sequence: Sequence) -> tuple[Labelled, int]:
-    """A sequence as the pipeline sees it (the fusion tracker's body models from rendered
-    clouds and camera cues, the features of those), and how many of its activity frames
-    had no tracked body (those are left out: nothing to recognise).  Kept in
-    :data:`TRACKED` for the next run."""
+    """A sequence as the pipeline sees it (the features of the fusion tracker's body
+    models from rendered clouds and camera cues), and how many of its activity frames had
+    no tracked body (those are left out: nothing to recognise).  The tracked bodies are
+    kept in :data:`TRACKED` for the next run, which then only computes their features."""
     key = hashlib.sha256((sequence.digest() + _TRACKING_CODE).encode()).hexdigest()[:16]
     path = TRACKED / f"{sequence.name}-{key}.npz"
-    activity, subject = sequence.labels["activity"], sequence.labels["subject"]
-    if path.exists():
-        with np.load(path) as kept:
-            labelled = Labelled(sequence.name, activity, subject, kept["features"],
-                                kept["labels"], kept["phases"])  # fmt: skip
-            return labelled, int(kept["untracked"])
-    labelled, untracked = _track_sequence(sequence)
-    TRACKED.mkdir(parents=True, exist_ok=True)
-    for stale in TRACKED.glob(f"{sequence.name}-*.npz"):  # made by other code
-        stale.unlink()
-    partial = path.with_suffix(".part.npz")
-    np.savez(partial, features=labelled.features, labels=labelled.labels,
-             phases=labelled.phases, untracked=untracked)  # fmt: skip
-    partial.replace(path)
-    return labelled, untracked
-
-
-def _track_sequence(sequence: Sequence) -> tuple[Labelled, int]:
-    tracker = BodyTracker()
+    if not path.exists():
+        bodies = _track_sequence(sequence)
+        TRACKED.mkdir(parents=True, exist_ok=True)
+        for stale in TRACKED.glob(f"{sequence.name}-*.npz"):  # made by other code
+            stale.unlink()
+        partial = path.with_suffix(".part.npz")
+        np.savez(partial, **bodies)
+        partial.replace(path)
+    with np.load(path) as kept:
+        bodies = dict(kept)
     extractor = FeatureExtractor()
-    rows, labels, phases, untracked = [], [], [], 0
+    rows = []
+    for stamp, poses, lengths, gap in zip(
+        bodies["stamps"], bodies["poses"], bodies["lengths"], bodies["gaps"], strict=True
+    ):
+        if gap:  # the track was lost before this frame
+            extractor.reset()
+        frame = BodyFrame(float(stamp), dict(zip(PARTS, poses, strict=True)),
+                          dict(zip(PARTS, map(float, lengths), strict=True)))  # fmt: skip
+        rows.append(extractor.update(frame))
+    activity, subject = sequence.labels["activity"], sequence.labels["subject"]
+    features = np.array(rows) if rows else np.zeros((0, len(FEATURES)))
+    labelled = Labelled(sequence.name, activity, subject, features, bodies["labels"],
+                        bodies["phases"])  # fmt: skip
+    return labelled, int(bodies["untracked"])
+
+
+def _track_sequence(sequence: Sequence) -> dict[str, np.ndarray]:
+    """The fusion tracker's body in each frame of the sequence it tracks, as arrays: its
+    stamp, the parts' poses and lengths (in :data:`PARTS` order), the frame's labels,
+    whether the track was lost before it, and the activity frames left untracked."""
+    tracker = BodyTracker()
+    stamps, poses, lengths, labels, phases, gaps = [], [], [], [], [], []
+    untracked, lost = 0, False
     for frame in frames_of(sequence):
         tracker.predict(frame.observation.stamp)
         estimate = tracker.update(frame.observation)
         if estimate is None or estimate.lost:
-            extractor.reset()
+            lost = True
             untracked += frame.label.phase == "activity" and frame.label.activity != "idle"
             continue
-        rows.append(extractor.update(BodyFrame.of(body_message(estimate))))
+        body = BodyFrame.of(body_message(estimate))
+        stamps.append(body.stamp)
+        poses.append([body.poses[p] for p in PARTS])
+        lengths.append([body.lengths[p] for p in PARTS])
         labels.append(frame.label.activity)
         phases.append(frame.label.phase)
-    activity, subject = sequence.labels["activity"], sequence.labels["subject"]
-    labelled = Labelled(
-        sequence.name, activity, subject, np.array(rows), np.array(labels), np.array(phases)
-    )
-    return labelled, untracked
+        gaps.append(lost)
+        lost = False
+    return {
+        "stamps": np.array(stamps), "poses": np.array(poses).reshape(-1, len(PARTS), 4, 4),
+        "lengths": np.array(lengths).reshape(-1, len(PARTS)), "labels": np.array(labels),
+        "phases": np.array(phases), "gaps": np.array(gaps, dtype=bool),
+        "untracked": np.array(untracked),
+    }  # fmt: skip
 
 
 def _table_iii_tracked() -> str:

@@ -325,7 +325,9 @@ def periods(times: Array, signals: Array, longest: float) -> Array:
     Each signal is resampled to an even grid (when its stamps are not), detrended,
     Hann-windowed and zero-padded before its FFT; the peak is refined by a parabola
     through its neighbours.  A signal that barely moves, or whose peak lies outside
-    [0.2 s, ``longest``], has period 0.
+    [0.2 s, ``longest``], has period 0: the strongest frequency of the band must be a
+    peak of the spectrum, not its edge where the spectrum still rises beyond it (a
+    signal slower than the history).
     """
     out = np.zeros(len(signals))
     n = len(times)
@@ -350,8 +352,10 @@ def periods(times: Array, signals: Array, longest: float) -> Array:
     left, centre, right = (spectrum[rows, peaks + d] for d in (-1, 0, 1))
     bend = left - 2 * centre + right
     shift = np.where(bend < 0, 0.5 * (left - right) / np.where(bend < 0, bend, -1.0), 0.0)
-    frequency = (peaks + shift) * frequencies[1]
-    found = allowed[peaks] & (centre > 0) & (frequency > 0)
+    frequency = (peaks + shift) * frequencies[1]  # |shift| ≤ ½ at a peak
+    peak = (centre > 0) & (centre >= left) & (centre >= right)
+    found = allowed[peaks] & peak & (frequency >= 1.0 / longest)
+    found &= frequency <= 1.0 / _SHORTEST_PERIOD
     out[moving] = np.where(found, 1.0 / np.where(found, frequency, 1.0), 0.0)
     return out
 

@@ -325,6 +325,18 @@ def test_still_or_barely_moving_or_short_signals_have_no_period():
     np.testing.assert_array_equal(short, 0.0)
 
 
+def test_a_signal_slower_than_the_history_has_no_period_and_none_is_out_of_range():
+    times = np.arange(31) / 15
+    # Strongest below the band of 0.2-2 s: a parabola through the band's edge put their
+    # peaks near 0 Hz, giving periods of seconds to hours.
+    slow = [np.sin(2 * np.pi * times / p) for p in (3.0, 4.0, 6.0)] + [(times - 1.0) ** 2]
+    np.testing.assert_array_equal(periods(times, np.array(slow), 2.0), 0.0)
+    walks = np.random.default_rng(7).normal(size=(300, 31)).cumsum(axis=1) * 0.05
+    found = periods(times, walks, 2.0)
+    assert np.all((found == 0) | ((found >= 0.2) & (found <= 2.0)))
+    assert np.mean(found > 0) > 0.2  # a random walk often has a period in the band
+
+
 def test_the_period_of_a_knee_and_a_shoulder_at_their_feature_numbers():
     times = np.arange(33) / 16  # 2 s of history at 16 Hz
     frames = [
