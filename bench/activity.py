@@ -33,7 +33,7 @@ from common.messages import decode
 from common.messages.body import BodyModel
 from common.recording import Recording
 from services.activity.dataset import Labelled, load_set
-from services.activity.features import FEATURES, BodyFrame, FeatureExtractor
+from services.activity.features import FEATURES, BodyFrame, FeatureExtractor, features_of
 from services.activity.models import DEFAULT_MODEL, load
 from services.activity.training import SIZES, TABLE_III, Method, Result, evaluate
 from services.fusion.core import BodyTracker, body_message
@@ -103,18 +103,17 @@ def _tracked(sequence: Sequence) -> tuple[Labelled, int]:
         partial.replace(path)
     with np.load(path) as kept:
         bodies = dict(kept)
-    extractor = FeatureExtractor()
-    rows = []
-    for stamp, poses, lengths, gap in zip(
-        bodies["stamps"], bodies["poses"], bodies["lengths"], bodies["gaps"], strict=True
-    ):
-        if gap:  # the track was lost before this frame
-            extractor.reset()
-        frame = BodyFrame(float(stamp), dict(zip(PARTS, poses, strict=True)),
-                          dict(zip(PARTS, map(float, lengths), strict=True)))  # fmt: skip
-        rows.append(extractor.update(frame))
+    frames = [
+        BodyFrame(float(stamp), dict(zip(PARTS, poses, strict=True)),
+                  dict(zip(PARTS, map(float, lengths), strict=True)))
+        for stamp, poses, lengths in zip(bodies["stamps"], bodies["poses"], bodies["lengths"],
+                                         strict=True)
+    ]  # fmt: skip
+    cuts = [int(i) for i in np.flatnonzero(bodies["gaps"])]  # the track was lost before
+    features = np.concatenate(  # a stream of its own after each loss
+        [features_of(frames[a:b]) for a, b in zip([0, *cuts], [*cuts, len(frames)], strict=True)]
+    )
     activity, subject = sequence.labels["activity"], sequence.labels["subject"]
-    features = np.array(rows) if rows else np.zeros((0, len(FEATURES)))
     labelled = Labelled(sequence.name, activity, subject, features, bodies["labels"],
                         bodies["phases"])  # fmt: skip
     return labelled, int(bodies["untracked"])
