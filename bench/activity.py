@@ -149,7 +149,7 @@ def _track_sequence(sequence: Sequence) -> dict[str, np.ndarray]:
     }  # fmt: skip
 
 
-def _table_iii_tracked() -> str:
+def _table_iii_tracked(truth: list[Labelled]) -> str:
     chosen = [s for s in activity_set() if s.labels["activity"] in TABLE_I]
     with ProcessPoolExecutor(JOBS) as pool:
         tracked = list(pool.map(_tracked, chosen))
@@ -161,7 +161,61 @@ def _table_iii_tracked() -> str:
         f" from the fusion tracker's body ({100 * active / (active + untracked):.1f} % of the "
         "activity frames tracked; the rest left out)",
     )
-    return text
+    return text + "\n" + _tracking_errors(truth, sequences)
+
+
+#: Flexion features (Table II numbers) of the limbs whose tracking error is shown.
+_LIMB_FLEXIONS = {"knees": (25, 28), "hips": (13, 16), "elbows": (19, 22), "shoulders": (7, 10)}
+#: Position features (first of x, y, z) of the hands and the feet.
+_ENDS = {"hands": (34, 37), "feet": (40, 43)}
+_FAR_OFF = np.radians(30.0)
+
+
+def _tracking_errors(truth: list[Labelled], tracked: list[Labelled]) -> str:
+    """Where the tracked features part from the truth's, over the activity frames.
+
+    The tracker starts on a sequence's first frame and, on these sequences, never loses
+    it, so that frame k of the tracked features is frame k of the truth's; a sequence for
+    which that does not hold (the labels differ) is left out."""
+    by_name = {s.name: s for s in truth}
+    pairs: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    left_out = 0
+    for mine in tracked:
+        real = by_name.get(mine.name)
+        n = len(mine.labels)
+        if real is None or len(real.labels) < n or (real.labels[:n] != mine.labels).any():
+            left_out += 1
+            continue
+        active = mine.active
+        pairs.setdefault(mine.activity, []).append(
+            (mine.features[active], real.features[:n][active])
+        )
+    rows = []
+    for activity in sorted(pairs):
+        fit = np.concatenate([f for f, _ in pairs[activity]])
+        real = np.concatenate([r for _, r in pairs[activity]])
+        error = fit - real
+        flexions = [np.degrees(np.sqrt(np.mean(error[:, [a - 1 for a in numbers]] ** 2)))
+                    for numbers in _LIMB_FLEXIONS.values()]  # fmt: skip
+        ends = []
+        for first in _ENDS.values():
+            columns = [c for start in first for c in range(start - 1, start + 2)]
+            distance = np.linalg.norm(error[:, columns].reshape(len(error), -1, 3), axis=2)
+            ends.append(100 * np.sqrt(np.mean(distance**2)))
+        limbs = [n - 1 for numbers in (_LIMB_FLEXIONS["knees"], _LIMB_FLEXIONS["elbows"])
+                 for n in numbers]  # fmt: skip
+        far = 100 * np.mean(np.abs(error[:, limbs]).max(axis=1) > _FAR_OFF)
+        rows.append([activity, str(len(fit)), *(f"{v:.0f}" for v in flexions),
+                     *(f"{v:.1f}" for v in ends), f"{far:.0f}"])  # fmt: skip
+    note = f"; {left_out} sequences not aligned, left out" if left_out else ""
+    return table(
+        "Tracking against the truth, per activity: RMS error of the joints' flexion (degrees) "
+        "and of the hands' and feet's positions (cm) over the activity frames, and the share "
+        f"of frames with a knee or an elbow more than 30° off (ours){note}",
+        ["Activity", "Frames", *(f"{k.capitalize()}, °" for k in _LIMB_FLEXIONS),
+         *(f"{k.capitalize()}, cm" for k in _ENDS), "Limb 30° off, %"],
+        rows,
+    )  # fmt: skip
 
 
 def _selected(results: list[Result]) -> str:
@@ -298,7 +352,7 @@ def run() -> str:
     sequences = load_set(DATA)
     out = ["## Activity recognition (issue 6)\n", __doc__.split("\n\n")[1] + "\n"]
     text, results = _table_iii(sequences, "")
-    out += [text, _selected(results), _costs(results), _table_iii_tracked(),
+    out += [text, _selected(results), _costs(results), _table_iii_tracked(sequences),
             _learning(sequences), _beta(sequences)]  # fmt: skip
     return "\n".join(out)
 

@@ -15,7 +15,8 @@ Conventions (the seed gives names only):
   the body model's frame, z up; every other part's are the (flexion, abduction, twist)
   of its joint (:func:`common.body.joint_angles`): the head's of the neck, an upper arm's
   of the shoulder, an upper leg's of the hip, a lower arm's of the elbow, a lower leg's of
-  the knee.
+  the knee.  A degree of freedom the joint does not have (an elbow's abduction, a
+  knee's abduction and twist) reads as its fixed value, 0.
 - Positions, metres, in the person's own frame: origin at the sacroiliac (the torso's
   origin), z up, y the way the torso faces, x to the person's right.  The head's is its
   centre, a hand's the distal end of the lower arm, a foot's that of the lower leg.
@@ -24,7 +25,7 @@ Conventions (the seed gives names only):
   :attr:`Windows.rate` seconds).
 - Over the last :attr:`Windows.history` seconds: the planarity of a trajectory is
   ``1 − 3 λ₃ / (λ₁ + λ₂ + λ₃)`` of its PCA (1 in a plane or on a line, 0 for a
-  motion as wide in every direction); a position's variance is the trace of its
+  motion as wide in every direction or for barely any); a position's variance is the trace of its
   covariance; the covariance of a left-right pair sums the covariances of their
   coordinates, the left's mirrored (x negated for positions), so that mirror-image
   motions give a positive value and alternating ones a negative value; a period is that
@@ -197,7 +198,8 @@ class Windows:
             )
 
 
-# A signal whose standard deviation stays below this has no period (radians or metres).
+# A signal whose standard deviation stays below this has no period, a trajectory that
+# stays this close (RMS) to its mean no planarity (radians or metres).
 _STILL = 0.015
 # Periods are looked for between this and the history's length, seconds.
 _SHORTEST_PERIOD = 0.2
@@ -240,6 +242,12 @@ _PARENTS = [PARTS.index(j.parent) for j in _JOINTS]
 _CHILDREN = [PARTS.index(j.child) for j in _JOINTS]
 _RESTS_T = np.array([rest_rotation(j).T for j in _JOINTS])
 _SIGNS = np.array([angle_signs(j) for j in _JOINTS])
+# The degrees of freedom a joint does not have (an elbow's abduction, a knee's abduction
+# and twist: their limits are one value).  The tracker holds its hinges softly, so the fit
+# moves them a little; that is the fit's error, not the person's motion, and the features
+# read them at their fixed value.
+_FIXED = np.array([j.limits[:, 0] == j.limits[:, 1] for j in _JOINTS])
+_FIXED_AT = np.array([j.limits[:, 0] for j in _JOINTS])
 _POINT_PARTS = [PARTS.index(part) for _, part, _ in POINTS]
 _POINT_ALONG = np.array([0.5 if end == "centre" else 1.0 for _, _, end in POINTS])
 _ARMS = [PARTS.index(f"upper_arm_{side}") for side in ("right", "left")]
@@ -263,6 +271,7 @@ def _row(frame: BodyFrame, previous: Array | None) -> tuple[Array, Matrix]:
     angles[0] = torso_angles(torso[:3, :3])
     relative = np.swapaxes(rotations[_PARENTS], 1, 2) @ rotations[_CHILDREN]
     angles[1:] = xyz_angles(_RESTS_T @ relative) * _SIGNS  # common.body.joint_angles
+    angles[1:][_FIXED] = _FIXED_AT[_FIXED]
     if previous is not None:  # the heading continues through ±π
         turn = angles[0, 2] - previous[2]
         angles[0, 2] -= 2 * np.pi * np.round(turn / (2 * np.pi))
@@ -292,7 +301,9 @@ def slope(times: Array, values: Array) -> Array:
 
 def planarity(points: Array) -> Array:
     """``1 − 3 λ₃ / (λ₁ + λ₂ + λ₃)`` of the covariance of each trajectory ``(..., n, 3)``:
-    1 in a plane or on a line, 0 for a motion as wide in every direction or none."""
+    1 in a plane or on a line, 0 for a motion as wide in every direction, or for one whose
+    points stay within 1.5 cm (RMS) of their mean: a tracked point that keeps still
+    jitters by millimetres in every direction, and that is no trajectory."""
     shape = points.shape[:-2]
     if points.shape[-2] < 3:
         return np.zeros(shape)
@@ -300,9 +311,10 @@ def planarity(points: Array) -> Array:
     eigenvalues = np.linalg.eigvalsh(
         np.einsum("...ni,...nj->...ij", centred, centred) / points.shape[-2]
     )
-    total = eigenvalues.sum(axis=-1)
-    safe = np.where(total > 1e-12, total, 1.0)
-    return np.where(total > 1e-12, np.clip(1.0 - 3.0 * eigenvalues[..., 0] / safe, 0.0, 1.0), 0.0)
+    total = eigenvalues.sum(axis=-1)  # the mean squared distance from the mean
+    moving = total > _STILL**2
+    safe = np.where(moving, total, 1.0)
+    return np.where(moving, np.clip(1.0 - 3.0 * eigenvalues[..., 0] / safe, 0.0, 1.0), 0.0)
 
 
 def paired_covariance(a: Array, b: Array) -> Array:

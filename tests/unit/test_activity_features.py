@@ -149,6 +149,28 @@ def test_joint_angles_of_a_known_posture_are_the_features_of_their_parts():
     np.testing.assert_allclose(at(vector, *others), 0.0, atol=1e-12)
 
 
+def test_a_joints_fixed_degrees_of_freedom_read_at_their_fixed_value():
+    # The tracker's soft hinges let an elbow abduct and a knee abduct and twist a little;
+    # the joints have no such freedom, so those features stay 0 and still, while the
+    # free angles (an elbow's flexion and twist, a knee's flexion) are read as they are.
+    times = np.arange(12) * STEP
+    frames = [
+        frame(t, {"elbow_right": (1.0, 0.06 * np.sin(9 * t), 0.3),
+                  "knee_left": (0.7, 0.05 * np.cos(7 * t), -0.07 * np.sin(5 * t))})
+        for t in times
+    ]  # fmt: skip
+    vectors = features_of(frames)
+    fixed = [
+        number(f"right_lower_arm_{k}") for k in ("angle_abduction", "angular_velocity_abduction")
+    ]
+    fixed += [number(f"left_lower_leg_{k}_{a}") for k in ("angle", "angular_velocity")
+              for a in ("abduction", "twist")]  # fmt: skip
+    np.testing.assert_array_equal(vectors[:, [n - 1 for n in fixed]], 0.0)
+    np.testing.assert_allclose(vectors[:, number("right_lower_arm_angle_flexion") - 1], 1.0)
+    np.testing.assert_allclose(vectors[:, number("right_lower_arm_angle_twist") - 1], 0.3)
+    np.testing.assert_allclose(vectors[:, number("left_lower_leg_angle_flexion") - 1], 0.7)
+
+
 @pytest.mark.parametrize(
     ("pitch", "roll", "heading"), [(0.4, 0.0, 0.0), (0.0, 0.2, 0.0), (0.3, -0.15, 2.5)]
 )
@@ -389,6 +411,18 @@ def test_planarity_by_hand_and_in_batches():
     np.testing.assert_allclose(found, [expected, expected, 0.0])  # no motion: 0
     assert planarity(np.zeros((2, 4, 2, 3))).shape == (2, 4)  # under three points: 0
     np.testing.assert_array_equal(planarity(np.ones((2, 4, 2, 3))), 0.0)
+
+
+def test_a_point_that_barely_moves_has_no_planarity():
+    # A tracked sacroiliac of a person standing still jitters by millimetres in every
+    # direction; that is no trajectory, and its planarity is 0 as that of a still point.
+    rng = np.random.default_rng(2)
+    jitter = rng.normal(size=(30, 3)) * 0.004
+    assert planarity(jitter) == 0.0
+    moving = jitter * 25.0  # the same shape, 10 cm wide: its PCA's value
+    eigenvalues = np.linalg.eigvalsh(np.cov(moving.T, bias=True))
+    assert planarity(moving) == pytest.approx(1 - 3 * eigenvalues[0] / eigenvalues.sum())
+    assert 0.0 < planarity(moving) < 1.0
 
 
 def test_a_hand_circling_in_a_plane_has_planarity_one():
