@@ -86,11 +86,13 @@ def _table_iii(sequences: list[Labelled], title: str) -> tuple[str, list[Result]
     ), results
 
 
-def _tracked(sequence: Sequence) -> tuple[Labelled, int]:
+def _tracked(sequence: Sequence) -> tuple[Labelled, int, bool]:
     """A sequence as the pipeline sees it (the features of the fusion tracker's body
-    models from rendered clouds and camera cues), and how many of its activity frames had
-    no tracked body (those are left out: nothing to recognise).  The tracked bodies are
-    kept in :data:`TRACKED` for the next run, which then only computes their features."""
+    models from rendered clouds and camera cues), how many of its activity frames had
+    no tracked body (those are left out: nothing to recognise), and whether it was tracked
+    from its first frame without a loss (so that its frame k is the truth's frame k).  The
+    tracked bodies are kept in :data:`TRACKED` for the next run, which then only computes
+    their features."""
     key = hashlib.sha256((sequence.digest() + _TRACKING_CODE).encode()).hexdigest()[:16]
     path = TRACKED / f"{sequence.name}-{key}.npz"
     if not path.exists():
@@ -116,7 +118,8 @@ def _tracked(sequence: Sequence) -> tuple[Labelled, int]:
     activity, subject = sequence.labels["activity"], sequence.labels["subject"]
     labelled = Labelled(sequence.name, activity, subject, features, bodies["labels"],
                         bodies["phases"])  # fmt: skip
-    return labelled, int(bodies["untracked"])
+    whole = len(frames) > 0 and frames[0].stamp == 0.0 and not cuts
+    return labelled, int(bodies["untracked"]), whole
 
 
 def _track_sequence(sequence: Sequence) -> dict[str, np.ndarray]:
@@ -153,15 +156,16 @@ def _table_iii_tracked(truth: list[Labelled]) -> str:
     chosen = [s for s in activity_set() if s.labels["activity"] in TABLE_I]
     with ProcessPoolExecutor(JOBS) as pool:
         tracked = list(pool.map(_tracked, chosen))
-    sequences = [labelled for labelled, _ in tracked]
+    sequences = [labelled for labelled, _, _ in tracked]
     active = sum(int(s.active.sum()) for s in sequences)
-    untracked = sum(n for _, n in tracked)
+    untracked = sum(n for _, n, _ in tracked)
     text, _ = _table_iii(
         sequences,
         f" from the fusion tracker's body ({100 * active / (active + untracked):.1f} % of the "
         "activity frames tracked; the rest left out)",
     )
-    return text + "\n" + _tracking_errors(truth, sequences)
+    whole = [labelled for labelled, _, whole in tracked if whole]
+    return text + "\n" + _tracking_errors(truth, whole, len(tracked) - len(whole))
 
 
 #: Flexion features (Table II numbers) of the limbs whose tracking error is shown.
@@ -171,15 +175,14 @@ _ENDS = {"hands": (34, 37), "feet": (40, 43)}
 _FAR_OFF = np.radians(30.0)
 
 
-def _tracking_errors(truth: list[Labelled], tracked: list[Labelled]) -> str:
+def _tracking_errors(truth: list[Labelled], tracked: list[Labelled], left_out: int = 0) -> str:
     """Where the tracked features part from the truth's, over the activity frames.
 
-    The tracker starts on a sequence's first frame and, on these sequences, never loses
-    it, so that frame k of the tracked features is frame k of the truth's; a sequence for
-    which that does not hold (the labels differ) is left out."""
+    ``tracked`` are sequences tracked from their first frame without a loss, so that
+    frame k of the tracked features is frame k of the truth's (``left_out`` others were
+    not); one whose labels still differ from the truth's is left out too."""
     by_name = {s.name: s for s in truth}
     pairs: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
-    left_out = 0
     for mine in tracked:
         real = by_name.get(mine.name)
         n = len(mine.labels)
@@ -207,7 +210,11 @@ def _tracking_errors(truth: list[Labelled], tracked: list[Labelled]) -> str:
         far = 100 * np.mean(np.abs(error[:, limbs]).max(axis=1) > _FAR_OFF)
         rows.append([activity, str(len(fit)), *(f"{v:.0f}" for v in flexions),
                      *(f"{v:.1f}" for v in ends), f"{far:.0f}"])  # fmt: skip
-    note = f"; {left_out} sequences not aligned, left out" if left_out else ""
+    note = (
+        f"; sequences left out (a loss, or labels unlike the truth's): {left_out}"
+        if left_out
+        else ""
+    )
     return table(
         "Tracking against the truth, per activity: RMS error of the joints' flexion (degrees) "
         "and of the hands' and feet's positions (cm) over the activity frames, and the share "

@@ -25,8 +25,8 @@ Conventions (the seed gives names only):
   :attr:`Windows.rate` seconds).
 - Over the last :attr:`Windows.history` seconds: the planarity of a trajectory is
   ``1 − 3 λ₃ / (λ₁ + λ₂ + λ₃)`` of its PCA (1 in a plane or on a line, 0 for a
-  motion as wide in every direction or for barely any); a position's variance is the trace of its
-  covariance; the covariance of a left-right pair sums the covariances of their
+  motion as wide in every direction or for barely any); a position's variance is the
+  trace of its covariance; the covariance of a left-right pair sums the covariances of their
   coordinates, the left's mirrored (x negated for positions), so that mirror-image
   motions give a positive value and alternating ones a negative value; a period is that
   of the strongest frequency of the signal, in seconds, 0 while the signal barely moves.
