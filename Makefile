@@ -82,7 +82,7 @@ bench: $(STAMP)
 data: $(STAMP)
 	$(PY) -m services.sensors.datasets --out $(DATA) $(if $(SETS),--sets $(SETS))
 
-# The activity recogniser the service loads (committed: 150 kB), trained from the
+# The activity recogniser the service loads (committed: 155 kB), trained from the
 # activity set; the same data give the same file.
 models: $(STAMP)
 	$(MAKE) data SETS=activity

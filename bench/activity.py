@@ -33,7 +33,13 @@ from common.messages import decode
 from common.messages.body import BodyModel
 from common.recording import Recording
 from services.activity.dataset import Labelled, load_set
-from services.activity.features import FEATURES, BodyFrame, FeatureExtractor, features_of
+from services.activity.features import (
+    FEATURE_BY_NAME,
+    FEATURES,
+    BodyFrame,
+    FeatureExtractor,
+    features_of,
+)
 from services.activity.models import DEFAULT_MODEL, load
 from services.activity.training import SIZES, TABLE_III, Method, Result, evaluate
 from services.fusion.core import BodyTracker, body_message
@@ -168,10 +174,22 @@ def _table_iii_tracked(truth: list[Labelled]) -> str:
     return text + "\n" + _tracking_errors(truth, whole, len(tracked) - len(whole))
 
 
-#: Flexion features (Table II numbers) of the limbs whose tracking error is shown.
-_LIMB_FLEXIONS = {"knees": (25, 28), "hips": (13, 16), "elbows": (19, 22), "shoulders": (7, 10)}
-#: Position features (first of x, y, z) of the hands and the feet.
-_ENDS = {"hands": (34, 37), "feet": (40, 43)}
+def _columns(*names: str) -> list[int]:
+    return [FEATURE_BY_NAME[name].number - 1 for name in names]
+
+
+#: Columns of the flexion features of the limbs whose tracking error is shown, left and right.
+_LIMB_FLEXIONS = {
+    limbs: _columns(*(f"{side}_{part}_angle_flexion" for side in ("left", "right")))
+    for limbs, part in (("knees", "lower_leg"), ("hips", "upper_leg"),
+                        ("elbows", "lower_arm"), ("shoulders", "upper_arm"))
+}  # fmt: skip
+#: Columns of the (x, y, z) position features of the hands and of the feet.
+_ENDS = {
+    ends: _columns(*(f"{side}_{point}_position_{axis}" for side in ("right", "left")
+                     for axis in "xyz"))
+    for ends, point in (("hands", "hand"), ("feet", "foot"))
+}  # fmt: skip
 _FAR_OFF = np.radians(30.0)
 
 
@@ -198,15 +216,13 @@ def _tracking_errors(truth: list[Labelled], tracked: list[Labelled], left_out: i
         fit = np.concatenate([f for f, _ in pairs[activity]])
         real = np.concatenate([r for _, r in pairs[activity]])
         error = fit - real
-        flexions = [np.degrees(np.sqrt(np.mean(error[:, [a - 1 for a in numbers]] ** 2)))
-                    for numbers in _LIMB_FLEXIONS.values()]  # fmt: skip
+        flexions = [np.degrees(np.sqrt(np.mean(error[:, columns] ** 2)))
+                    for columns in _LIMB_FLEXIONS.values()]  # fmt: skip
         ends = []
-        for first in _ENDS.values():
-            columns = [c for start in first for c in range(start - 1, start + 2)]
+        for columns in _ENDS.values():
             distance = np.linalg.norm(error[:, columns].reshape(len(error), -1, 3), axis=2)
             ends.append(100 * np.sqrt(np.mean(distance**2)))
-        limbs = [n - 1 for numbers in (_LIMB_FLEXIONS["knees"], _LIMB_FLEXIONS["elbows"])
-                 for n in numbers]  # fmt: skip
+        limbs = _LIMB_FLEXIONS["knees"] + _LIMB_FLEXIONS["elbows"]
         far = 100 * np.mean(np.abs(error[:, limbs]).max(axis=1) > _FAR_OFF)
         rows.append([activity, str(len(fit)), *(f"{v:.0f}" for v in flexions),
                      *(f"{v:.1f}" for v in ends), f"{far:.0f}"])  # fmt: skip
