@@ -6,8 +6,9 @@ model to where its parts' last motion takes it at the next stamp, and
 rays of the face and the hands in the tracker's frame) and returns an :class:`Estimate`.
 A person is found in the first cloud (:mod:`services.fusion.initial`); a track whose
 torso loses its support, or whose fit leaves a large residual, for several frames in a
-row is lost, and the next frame looks for a person afresh.  Each estimate carries the
-plausibility checker's verdict.
+row is lost, and the next frame looks for a person afresh.  A shin that shows few points
+(a sitting person's) is fitted once more from hanging plumb, and the better of the two
+fits kept.  Each estimate carries the plausibility checker's verdict.
 
 :func:`observation_of` turns the documents (PointCloud, Face, Hand and their
 CameraInfo) into an observation, :func:`body_message` an estimate into a BodyModel and
@@ -32,7 +33,16 @@ from common.messages.config import TrackerConfig
 from common.messages.geometry import Pose
 from common.messages.perception import Face, Hand
 from common.messages.sensors import CameraInfo, PointCloud
-from services.fusion.icp import Criteria, Cues, Ray, closest_on_ray, fit
+from services.fusion.icp import (
+    Criteria,
+    Cues,
+    Fit,
+    Granularity,
+    Ray,
+    closest_on_ray,
+    distance_to_body,
+    fit,
+)
 from services.fusion.initial import Detection, find_person, initial_model
 from services.fusion.model import ArticulatedModel, rescaled
 from services.fusion.plausibility import Check, Measurements, PlausibilityChecker
@@ -85,6 +95,13 @@ class Settings:
     hang : float
         ... and turns this share of the way to hanging plumb each frame
         (:meth:`~services.fusion.model.ArticulatedModel.hang_unseen`).
+    refit_support : float
+        A lower leg that matched fewer 3D points than this is fitted a second time, from
+        hanging plumb below its knee (it and its thigh move, the rest of the body is
+        held), and the fit that leaves the cloud around the legs nearer the body is kept.
+    near_cap : float
+        How far off (metres) a point counts at most in that comparison: a point of the
+        wall or the chair counts as much against either fit.
     """
 
     criteria: Criteria = field(default_factory=Criteria)
@@ -99,6 +116,8 @@ class Settings:
     density: float = 182.0**2
     unseen: float = 0.3
     hang: float = 0.3
+    refit_support: float = 130.0
+    near_cap: float = 0.10
 
 
 @dataclass(frozen=True)
@@ -230,7 +249,7 @@ class BodyTracker:
             rays=self._rays(model, observation.features),
             point_weight=s.weights.points,
         )
-        result = fit(model, cues, criteria)
+        result = self._refit_hidden_shins(model, cues, criteria, fit(model, cues, criteria))
         model.poses.update(result.poses)
         model.settle_twists()
         confidence = self._confidence(model, result.weight, observation.viewpoint)
@@ -263,6 +282,52 @@ class BodyTracker:
         if lost:
             self.model_ = None
         return estimate
+
+    def _refit_hidden_shins(
+        self, model: ArticulatedModel, cues: Cues, criteria: Criteria, result: Fit
+    ) -> Fit:
+        """``result``, or a fit from a poorly seen shin hanging plumb if that fits better.
+
+        A sitting person's shins, below the knees and half hidden by the thighs, show few
+        points; the fit then folds a shin up under the thigh (the knee at its 150 deg
+        limit, the person's at 90) and, carried on frame after frame, it never comes
+        back: the points of the true shin lie outside every part's box.  Hanging is where
+        such a shin most likely is (as for an unseen limb, ``hang``).  The better fit is
+        the one that leaves the points below the hips (the torso's base + 10 cm) nearer the
+        body; the shin's own support cannot tell, since a shin folded onto the thigh takes
+        the thigh's points.
+        """
+        s = self.settings
+        best = result
+        for leg in ("lower_leg_left", "lower_leg_right"):
+            # the second leg is judged on the fit the first one left
+            if leg not in model.parts or best.support.get(leg, 0.0) >= s.refit_support:
+                continue
+            points = cues.points
+            legs = points[points[:, 2] < best.poses["torso"][2, 3] + 0.1]
+            if not len(legs):
+                continue
+            # only this leg moves: a refit of the whole body from the same start would
+            # move the arms too, and the points below the hips cannot judge those
+            moving = {leg.replace("lower", "upper"), leg}
+            still: dict[str, Granularity] = {n: "off" for n in model.parts if n not in moving}
+            only_leg = dataclasses.replace(criteria, granularity={**criteria.granularity, **still})
+            start = model.copy()
+            start.poses.update(best.poses)
+            start.hang_unseen({leg}, 1.0)
+            other = fit(start, cues, only_leg)
+            if self._off_body(model, other, legs) < self._off_body(model, best, legs):
+                # the parts held still have no measures in that fit: theirs stay the first's
+                support, weight = dict(best.support), dict(best.weight)
+                for name in moving:
+                    support[name], weight[name] = other.support[name], other.weight[name]
+                best = dataclasses.replace(best, poses=other.poses, support=support, weight=weight)
+        return best
+
+    def _off_body(self, model: ArticulatedModel, fitted: Fit, points: Array) -> float:
+        """Mean distance of ``points`` from the fitted body, each capped at ``near_cap``."""
+        nearest = distance_to_body(model, fitted.poses, points)
+        return float(np.minimum(nearest, self.settings.near_cap).mean())
 
     # -- what the fit reads and reports --
 

@@ -249,7 +249,12 @@ class Fit:
 
 
 def closest_on_cylinder(
-    local: Array, length: Array, a0: Array, b0: Array, a1: Array, b1: Array
+    local: Array,
+    length: Array | float,
+    a0: Array | float,
+    b0: Array | float,
+    a1: Array | float,
+    b1: Array | float,
 ) -> tuple[Array, Array]:
     """Closest points on degenerate cylinders to ``local`` points in their frames (seed Fig. 3).
 
@@ -271,6 +276,19 @@ def closest_on_cylinder(
             for v in (length, a0, b0, a1, b1)
         ),
     )
+
+
+def distance_to_body(model: ArticulatedModel, poses: Mapping[str, Matrix], points: Array) -> Array:
+    """Each point's distance (metres) to the surface of the nearest of the model's parts,
+    the parts at ``poses``."""
+    nearest = np.full(len(points), np.inf)
+    for name, c in model.parts.items():
+        pose = poses[name]
+        local = (points - pose[:3, 3]) @ pose[:3, :3]
+        sizes = (c.length, c.major_top, c.minor_top, c.major_bottom, c.minor_bottom)
+        _, distance = closest_on_cylinder(local, *sizes)
+        nearest = np.minimum(nearest, distance)
+    return nearest
 
 
 def rigid_fit(model: Array, data: Array, weights: Array) -> Matrix:

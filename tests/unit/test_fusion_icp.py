@@ -15,6 +15,7 @@ from services.fusion.icp import (
     Ray,
     Relation,
     closest_on_cylinder,
+    distance_to_body,
     fit,
     rigid_fit,
 )
@@ -218,6 +219,15 @@ def random_motion(rng: np.random.Generator) -> np.ndarray:
 
 def apply(motion: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points @ motion[:3, :3].T + motion[:3, 3]
+
+
+def test_distance_to_body_is_zero_on_the_surface_and_a_points_height_over_the_head():
+    model = standing()
+    on = surface_cloud(model, step=0.03)
+    assert np.max(distance_to_body(model, model.poses, on)) < 2e-3
+    top = world(model, "head", (0.0, 0.0, model.parts["head"].length))
+    above = np.array([top + [0.0, 0.0, 0.25]])
+    assert distance_to_body(model, model.poses, above) == pytest.approx([0.25], abs=1e-6)
 
 
 @pytest.mark.parametrize("seed", range(3))

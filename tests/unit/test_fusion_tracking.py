@@ -8,15 +8,16 @@ tracked; the joints are compared with the world's truth.
 from __future__ import annotations
 
 from dataclasses import replace
+from itertools import islice
 
 import numpy as np
 import pytest
 
-from bench.fusion import GOOD, HAND_OFF, JOINTS, fast_waves
+from bench.fusion import GOOD, HAND_OFF, JOINTS, fast_waves, frames_of
 from common.body import feature_points, forward_kinematics
-from services.fusion.core import BodyTracker, body_message, observation_of
+from services.fusion.core import BodyTracker, Settings, body_message, observation_of
 from services.sensors.core import World
-from services.sensors.datasets import fusion_set
+from services.sensors.datasets import activity_set, fusion_set
 from services.sensors.scenario import parse_scenario
 
 
@@ -103,3 +104,31 @@ def test_a_track_without_its_person_is_lost_and_the_person_found_again_as_a_new_
     assert tracker.model_ is None
     again = tracker.update(seen(1.5))
     assert again is not None and again.person == 2 and not again.lost
+
+
+def test_a_sitting_persons_shins_stay_under_the_knees():
+    # Seated, the shins show few points below the thighs: the fit alone folded them up
+    # under the thighs (the ankles 40-50 cm off), the refit from hanging plumb keeps them.
+    sequence = next(s for s in activity_set() if s.name == "sit-f-04")
+    frames = list(islice(frames_of(sequence), 72))
+    seated = [
+        k for k, f in enumerate(frames) if f.label.activity == "sit" and f.label.phase == "activity"
+    ]
+
+    def ankles_off(settings: Settings) -> list[float]:
+        tracker, off = BodyTracker(settings), []
+        for frame in frames:
+            tracker.predict(frame.observation.stamp)
+            estimate = tracker.update(frame.observation)
+            assert estimate is not None and not estimate.lost
+            mine = feature_points(estimate.model.shape, estimate.model.poses)
+            off.append(
+                max(np.linalg.norm(mine[a] - frame.truth[a]) for a in ("l_ankle", "r_ankle"))
+            )
+        return [off[k] for k in seated]
+
+    assert len(seated) >= 10
+    refitted = ankles_off(Settings())
+    assert max(refitted) <= 0.15, refitted
+    folded = ankles_off(Settings(refit_support=0.0))  # the refit off
+    assert max(folded) > 0.3, folded
