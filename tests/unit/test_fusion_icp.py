@@ -226,7 +226,7 @@ def test_distance_to_body_is_zero_on_the_surface_and_a_points_height_over_the_he
     on = surface_cloud(model, step=0.03)
     assert np.max(distance_to_body(model, model.poses, on)) < 2e-3
     top = world(model, "head", (0.0, 0.0, model.parts["head"].length))
-    above = np.array([top + [0.0, 0.0, 0.25]])
+    above = (top + np.array([0.0, 0.0, 0.25]))[None]
     assert distance_to_body(model, model.poses, above) == pytest.approx([0.25], abs=1e-6)
 
 
