@@ -7,8 +7,8 @@ rays of the face and the hands in the tracker's frame) and returns an :class:`Es
 A person is found in the first cloud (:mod:`services.fusion.initial`); a track whose
 torso loses its support, or whose fit leaves a large residual, for several frames in a
 row is lost, and the next frame looks for a person afresh.  A shin that shows few points
-(a sitting person's) is fitted once more from hanging plumb, and the better of the two
-fits kept.  Each estimate carries the plausibility checker's verdict.
+(a sitting person's) hangs plumb below its knee unless a fit from there finds it better.
+Each estimate carries the plausibility checker's verdict.
 
 :func:`observation_of` turns the documents (PointCloud, Face, Hand and their
 CameraInfo) into an observation, :func:`body_message` an estimate into a BodyModel and
@@ -96,9 +96,10 @@ class Settings:
         ... and turns this share of the way to hanging plumb each frame
         (:meth:`~services.fusion.model.ArticulatedModel.hang_unseen`).
     refit_support : float
-        A lower leg that matched fewer 3D points than this is fitted a second time, from
-        hanging plumb below its knee (it and its thigh move, the rest of the body is
-        held), and the fit that leaves the cloud around the legs nearer the body is kept.
+        A lower leg that matched fewer 3D points than this is not left where the fit put
+        it: it hangs plumb below its knee, and is fitted again from there (it and its
+        thigh move, the rest of the body is held); the refit is kept when it leaves the
+        cloud around the legs nearer the body than the hanging shin does.
     near_cap : float
         How far off (metres) a point counts at most in that comparison: a point of the
         wall or the chair counts as much against either fit.
@@ -286,48 +287,56 @@ class BodyTracker:
     def _refit_hidden_shins(
         self, model: ArticulatedModel, cues: Cues, criteria: Criteria, result: Fit
     ) -> Fit:
-        """``result``, or a fit from a poorly seen shin hanging plumb if that fits better.
+        """``result`` with each poorly seen shin hanging plumb, or refitted from there.
 
         A sitting person's shins, below the knees and half hidden by the thighs, show few
-        points; the fit then folds a shin up under the thigh (the knee at its 150 deg
-        limit, the person's at 90) and, carried on frame after frame, it never comes
-        back: the points of the true shin lie outside every part's box.  Hanging is where
-        such a shin most likely is (as for an unseen limb, ``hang``).  The better fit is
-        the one that leaves the points below the hips (the torso's base + 10 cm) nearer the
-        body; the shin's own support cannot tell, since a shin folded onto the thigh takes
-        the thigh's points.
+        points; the fit alone folded a shin up under the thigh (the knee at its 150 deg
+        limit, the person's at 90) and, carried on frame after frame, it never came back:
+        the points of the true shin lay outside every part's box.  Hanging is where such a
+        shin most likely is (as for an unseen limb, ``hang``), and from there a fit finds a
+        shin that is seen after all.  Of the hanging shin and its refit, the one that leaves
+        the points below the hips (the torso's base + 10 cm) nearer the body is kept.  The
+        fit as it was is not a candidate: a shin folded onto the thigh covers the thigh's
+        points as well as the unfolded one does (tried: the sitting knees stayed folded),
+        and a shin's own support cannot tell either, since the folded one takes the thigh's
+        points.
         """
         s = self.settings
+        hidden = [
+            leg
+            for leg in ("lower_leg_left", "lower_leg_right")
+            if leg in model.parts and result.support.get(leg, 0.0) < s.refit_support
+        ]
+        points = cues.points
+        # the refits hold the torso: the points below the hips are those of the first fit
+        legs = points[points[:, 2] < result.poses["torso"][2, 3] + 0.1]
+        if not hidden or not len(legs):
+            return result
         best = result
-        for leg in ("lower_leg_left", "lower_leg_right"):
-            # the second leg is judged on the fit the first one left
-            if leg not in model.parts or best.support.get(leg, 0.0) >= s.refit_support:
-                continue
-            points = cues.points
-            legs = points[points[:, 2] < best.poses["torso"][2, 3] + 0.1]
-            if not len(legs):
-                continue
+        for leg in hidden:
             # only this leg moves: a refit of the whole body from the same start would
             # move the arms too, and the points below the hips cannot judge those
             moving = {leg.replace("lower", "upper"), leg}
             still: dict[str, Granularity] = {n: "off" for n in model.parts if n not in moving}
             only_leg = dataclasses.replace(criteria, granularity={**criteria.granularity, **still})
-            start = model.copy()
-            start.poses.update(best.poses)
-            start.hang_unseen({leg}, 1.0)
-            other = fit(start, cues, only_leg)
-            if self._off_body(model, other, legs) < self._off_body(model, best, legs):
+            hung = model.copy()
+            hung.poses.update({name: pose.copy() for name, pose in best.poses.items()})
+            hung.hang_unseen({leg}, 1.0)
+            hanging = dataclasses.replace(best, poses=dict(hung.poses))
+            refit = fit(hung, cues, only_leg)
+            if self._off_body(model, refit, legs) < self._off_body(model, hanging, legs):
                 # the parts held still have no measures in that fit: theirs stay the first's
                 support, weight = dict(best.support), dict(best.weight)
                 for name in moving:
-                    support[name], weight[name] = other.support[name], other.weight[name]
-                best = dataclasses.replace(best, poses=other.poses, support=support, weight=weight)
+                    support[name], weight[name] = refit.support[name], refit.weight[name]
+                best = dataclasses.replace(best, poses=refit.poses, support=support, weight=weight)
+            else:
+                best = hanging
         return best
 
     def _off_body(self, model: ArticulatedModel, fitted: Fit, points: Array) -> float:
         """Mean distance of ``points`` from the fitted body, each capped at ``near_cap``."""
-        nearest = distance_to_body(model, fitted.poses, points)
-        return float(np.minimum(nearest, self.settings.near_cap).mean())
+        return float(distance_to_body(model, fitted.poses, points, self.settings.near_cap).mean())
 
     # -- what the fit reads and reports --
 

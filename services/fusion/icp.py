@@ -278,16 +278,30 @@ def closest_on_cylinder(
     )
 
 
-def distance_to_body(model: ArticulatedModel, poses: Mapping[str, Matrix], points: Array) -> Array:
+def distance_to_body(
+    model: ArticulatedModel, poses: Mapping[str, Matrix], points: Array, cap: float = np.inf
+) -> Array:
     """Each point's distance (metres) to the surface of the nearest of the model's parts,
-    the parts at ``poses``."""
-    nearest = np.full(len(points), np.inf)
+    the parts at ``poses``, or ``cap`` where that is nearer.
+
+    A part's surface is worked out only for the points in its box grown by ``cap``: the
+    others are farther from it than ``cap`` (the scene's walls and furniture, most of a
+    cloud, cost nothing).
+    """
+    nearest = np.full(len(points), float(cap))
     for name, c in model.parts.items():
         pose = poses[name]
         local = (points - pose[:3, 3]) @ pose[:3, :3]
+        reach = (max(c.major_top, c.major_bottom) + cap, max(c.minor_top, c.minor_bottom) + cap)
+        near = (
+            (np.abs(local[:, 0]) <= reach[0])
+            & (np.abs(local[:, 1]) <= reach[1])
+            & (local[:, 2] >= -cap)
+            & (local[:, 2] <= c.length + cap)
+        )
         sizes = (c.length, c.major_top, c.minor_top, c.major_bottom, c.minor_bottom)
-        _, distance = closest_on_cylinder(local, *sizes)
-        nearest = np.minimum(nearest, distance)
+        _, distance = closest_on_cylinder(local[near], *sizes)
+        nearest[near] = np.minimum(nearest[near], distance)
     return nearest
 
 
