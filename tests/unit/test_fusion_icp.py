@@ -221,13 +221,17 @@ def apply(motion: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points @ motion[:3, :3].T + motion[:3, 3]
 
 
-def test_distance_to_body_is_zero_on_the_surface_and_a_points_height_over_the_head():
+def test_distance_to_body_is_zero_on_the_surface_and_a_points_height_over_the_head_or_the_cap():
     model = standing()
     on = surface_cloud(model, step=0.03)
     assert np.max(distance_to_body(model, model.poses, on)) < 2e-3
     top = world(model, "head", (0.0, 0.0, model.parts["head"].length))
     above = (top + np.array([0.0, 0.0, 0.25]))[None]
     assert distance_to_body(model, model.poses, above) == pytest.approx([0.25], abs=1e-6)
+    # capped: the far point counts as the cap, the near ones as they are
+    capped = distance_to_body(model, model.poses, np.concatenate([on, above]), cap=0.1)
+    assert capped[-1] == 0.1
+    assert np.array_equal(capped[:-1], distance_to_body(model, model.poses, on))
 
 
 @pytest.mark.parametrize("seed", range(3))
