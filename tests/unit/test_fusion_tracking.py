@@ -108,7 +108,8 @@ def test_a_track_without_its_person_is_lost_and_the_person_found_again_as_a_new_
 
 def test_a_sitting_persons_shins_stay_under_the_knees():
     # Seated, the shins show few points below the thighs: the fit alone folded them up
-    # under the thighs (the ankles 40-50 cm off), the refit from hanging plumb keeps them.
+    # under the thighs (the ankles 40-50 cm off); hung plumb, or refitted from there, they
+    # stay under the knees.
     sequence = next(s for s in activity_set() if s.name == "sit-f-04")
     frames = list(islice(frames_of(sequence), 72))
     seated = [
