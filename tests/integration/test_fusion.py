@@ -152,8 +152,12 @@ def test_a_hand_at_no_pixel_is_refused(fusion):
         bad = bus.publisher(bus.key("sensors", "truth", "hands"), stream=False)
         with spinning(bus):
             bad.wait_for_subscribers(5)
-            bad.put_bytes(document)
-            refused = wait_for(lambda: [e for e in errors.snapshot() if "NaN" in e.reason], 15)
+
+            def sent_and_refused() -> list[Error]:
+                bad.put_bytes(document)  # again: a stream keeps only the newest hands
+                return [e for e in errors.snapshot() if "NaN" in e.reason]
+
+            refused = wait_for(sent_and_refused, 15, every=0.2)
     assert refused[0].key.endswith("sensors/truth/hands")
 
 
