@@ -18,7 +18,8 @@
 - **Speed**: the full loop (document to observation, predict, fit) on one core on the
   19,840-point frames, at 10 iterations and as it runs; beside one rigid Open3D ICP of
   the same points, 10 iterations, as a baseline; and the latency from a cloud's arrival to
-  its body model on a real bus.
+  its body model on a real bus.  A frame's fits are the body's and the refit of each
+  poorly seen shin; its iterations and the time per iteration count them all.
 - **Plausibility**: the checker on bodies of the four age classes (statures across each
   range, builds 0.85–1.2, postures within the joint limits; their sizes exact, and with
   2 cm of noise as the cloud measures them) and on broken ones (a head, an arm,
@@ -181,7 +182,7 @@ def _speed() -> list[list[str]]:
         ("VooDoo, as it runs", Settings()),
     ):
         tracker = BodyTracker(settings)
-        costs, iterations = [], []
+        costs, iterations, fits = [], [], []
         for cloud, info, camera in documents:
             start = time.perf_counter()
             seen = observation_of(
@@ -191,9 +192,10 @@ def _speed() -> list[list[str]]:
             estimate = tracker.update(seen)
             costs.append(time.perf_counter() - start)
             assert estimate is not None
-            iterations.append(estimate.iterations)
-        costs, iterations = costs[1:], iterations[1:]  # the first frame finds the person
-        rows.append((label, costs, iterations))
+            iterations.append(estimate.iterations + sum(estimate.refits))
+            fits.append(1 + len(estimate.refits))
+        # the first frame finds the person
+        rows.append((label, costs[1:], iterations[1:], fits[1:]))
     # baseline: one rigid point-to-point ICP of the same points (the body's surroundings)
     tracker = BodyTracker()
     seen = observation_of(*documents[0][:2])
@@ -216,11 +218,12 @@ def _speed() -> list[list[str]]:
         base.append(time.perf_counter() - start)
     baseline = float(np.median(base))
     out = [["rigid ICP (Open3D), 10 iterations, baseline", f"{len(clouds[0].points)} points",
-            f"{1 / baseline:.0f}", "10", f"{baseline * 1e3 / 10:.2f} ms", "1.0×", "-"]]  # fmt: skip
-    for label, costs, iterations in rows:
+            f"{1 / baseline:.0f}", "1", "10", f"{baseline * 1e3 / 10:.2f} ms", "1.0×",
+            "-"]]  # fmt: skip
+    for label, costs, iterations, fits in rows:
         per_frame = float(np.median(costs))
         out.append([
-            label, "19,840 points", f"{1 / per_frame:.0f}",
+            label, "19,840 points", f"{1 / per_frame:.0f}", f"{np.mean(fits):.1f}",
             f"{np.mean(iterations):.1f} ({min(iterations)}–{max(iterations)})",
             f"{per_frame * 1e3 / np.mean(iterations):.2f} ms", f"{per_frame / baseline:.1f}×",
             "≥ 60 fps at 10 iterations" if "10" in label else "seed: 10–14 Hz, 3–15 iterations",
@@ -389,7 +392,8 @@ def run() -> str:
     out += "\n" + _comparison(results, fast)
     out += "\n" + table(
         "Fusion speed (one core; the seed: 10–14 Hz on a 3.2 GHz Pentium 4)",
-        ["loop", "frame", "frames per second", "iterations per frame", "per iteration",
+        ["loop", "frame", "frames per second", "fits per frame", "iterations per frame",
+         "per iteration",
          "time ratio", "target"],
         _speed(),
     )  # fmt: skip

@@ -95,7 +95,7 @@ class Settings:
     hang : float
         ... and turns this share of the way to hanging plumb each frame
         (:meth:`~services.fusion.model.ArticulatedModel.hang_unseen`).
-    refit_support : float
+    shin_refit_support : float
         A lower leg that matched fewer 3D points than this is not left where the fit put
         it: it hangs plumb below its knee, and is fitted again from there (it and its
         thigh move, the rest of the body is held); the refit is kept when it leaves the
@@ -103,6 +103,10 @@ class Settings:
     near_cap : float
         How far off (metres) a point counts at most in that comparison: a point of the
         wall or the chair counts as much against either fit.
+    arm_refit_support : float
+        A lower arm that matched fewer 3D points than this (1: none) has lost them: the arm is
+        fitted again from hanging (it alone moves), and the refit is kept when it leaves
+        the cloud within the arm's reach of the shoulder nearer the body than the fit.
     """
 
     criteria: Criteria = field(default_factory=Criteria)
@@ -117,8 +121,9 @@ class Settings:
     density: float = 182.0**2
     unseen: float = 0.3
     hang: float = 0.3
-    refit_support: float = 130.0
+    shin_refit_support: float = 130.0
     near_cap: float = 0.10
+    arm_refit_support: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -161,6 +166,10 @@ class Estimate:
     support : dict of str to float
         3D points that matched each part.
     iterations : int
+        The fit's iterations.
+    refits : tuple of int
+        The iterations of each poorly seen limb's refit this frame, after the fit
+        (:meth:`BodyTracker._refit_hidden_limbs`).
     residual : float
     lost : bool
         The track is lost with this frame (too many misses in a row): the next frame
@@ -176,6 +185,7 @@ class Estimate:
     confidence: dict[str, float]
     support: dict[str, float]
     iterations: int
+    refits: tuple[int, ...]
     residual: float
     lost: bool
     check: Check
@@ -250,7 +260,7 @@ class BodyTracker:
             rays=self._rays(model, observation.features),
             point_weight=s.weights.points,
         )
-        result = self._refit_hidden_shins(model, cues, criteria, fit(model, cues, criteria))
+        result, refits = self._refit_hidden_limbs(model, cues, criteria, fit(model, cues, criteria))
         model.poses.update(result.poses)
         model.settle_twists()
         confidence = self._confidence(model, result.weight, observation.viewpoint)
@@ -276,6 +286,7 @@ class BodyTracker:
             confidence=confidence,
             support=result.support,
             iterations=result.iterations,
+            refits=refits,
             residual=result.residual,
             lost=lost,
             check=check,
@@ -284,55 +295,82 @@ class BodyTracker:
             self.model_ = None
         return estimate
 
-    def _refit_hidden_shins(
+    def _refit_hidden_limbs(
         self, model: ArticulatedModel, cues: Cues, criteria: Criteria, result: Fit
-    ) -> Fit:
-        """``result`` with each poorly seen shin hanging plumb, or refitted from there.
+    ) -> tuple[Fit, tuple[int, ...]]:
+        """``result`` with each poorly seen limb fitted again from hanging plumb, that limb
+        alone moving and the rest of the body held; and the iterations of each refit.
 
-        A sitting person's shins, below the knees and half hidden by the thighs, show few
-        points; the fit alone folded a shin up under the thigh (the knee at its 150 deg
+        Shins: a sitting person's shins, below the knees and half hidden by the thighs, show
+        few points; the fit alone folded a shin up under the thigh (the knee at its 150 deg
         limit, the person's at 90) and, carried on frame after frame, it never came back:
         the points of the true shin lay outside every part's box.  Hanging is where such a
         shin most likely is (as for an unseen limb, ``hang``), and from there a fit finds a
         shin that is seen after all.  Of the hanging shin and its refit, the one that leaves
         the points below the hips (the torso's base + 10 cm) nearer the body is kept.  The
         fit as it was is not a candidate: a shin folded onto the thigh covers the thigh's
-        points as well as the unfolded one does (tried: the sitting knees stayed folded),
-        and a shin's own support cannot tell either, since the folded one takes the thigh's
-        points.
+        points (and the chair's) as well as the unfolded one does (tried: the sitting knees
+        stayed folded), and a shin's own support cannot tell either, since the folded one
+        takes the thigh's points.
+
+        Arms: a lower arm that matched no point has lost them.  A walker's arm that the
+        prediction carried past the turn of its swing lay beyond ``max_distance`` of its
+        points, the torso took those of the upper arm, and the hand ray held the hand on the
+        ray at any depth (60 cm behind the body).  From hanging, a fit finds the arm again;
+        it is kept when it leaves the points within the arm's reach of the shoulder nearer
+        the body than the fit does (an arm truly hidden behind the body gains nothing).
         """
         s = self.settings
-        hidden = [
-            leg
-            for leg in ("lower_leg_left", "lower_leg_right")
-            if leg in model.parts and result.support.get(leg, 0.0) < s.refit_support
-        ]
+        best, refits = result, []
         points = cues.points
         # the refits hold the torso: the points below the hips are those of the first fit
         legs = points[points[:, 2] < result.poses["torso"][2, 3] + 0.1]
-        if not hidden or not len(legs):
-            return result
-        best = result
-        for leg in hidden:
-            # only this leg moves: a refit of the whole body from the same start would
-            # move the arms too, and the points below the hips cannot judge those
-            moving = {leg.replace("lower", "upper"), leg}
-            still: dict[str, Granularity] = {n: "off" for n in model.parts if n not in moving}
-            only_leg = dataclasses.replace(criteria, granularity={**criteria.granularity, **still})
-            hung = model.copy()
-            hung.poses.update({name: pose.copy() for name, pose in best.poses.items()})
-            hung.hang_unseen({leg}, 1.0)
-            hanging = dataclasses.replace(best, poses=dict(hung.poses))
-            refit = fit(hung, cues, only_leg)
+        for shin in ("lower_leg_left", "lower_leg_right"):
+            if shin not in model.parts or best.support.get(shin, 0.0) >= s.shin_refit_support:
+                continue
+            if not len(legs):
+                break
+            thigh = shin.replace("lower", "upper")
+            hanging, refit = self._from_hanging(model, cues, criteria, best, {shin}, {thigh, shin})
+            refits.append(refit.iterations)
             if self._off_body(model, refit, legs) < self._off_body(model, hanging, legs):
-                # the parts held still have no measures in that fit: theirs stay the first's
-                support, weight = dict(best.support), dict(best.weight)
-                for name in moving:
-                    support[name], weight[name] = refit.support[name], refit.weight[name]
-                best = dataclasses.replace(best, poses=refit.poses, support=support, weight=weight)
+                best = _with_parts_of(best, refit, {thigh, shin})
             else:
                 best = hanging
-        return best
+        for forearm in ("lower_arm_left", "lower_arm_right"):
+            if forearm not in model.parts or best.support.get(forearm, 0.0) >= s.arm_refit_support:
+                continue
+            upper = forearm.replace("lower", "upper")
+            arm = {upper, forearm}
+            _, refit = self._from_hanging(model, cues, criteria, best, arm, arm)
+            refits.append(refit.iterations)
+            shoulder = best.poses[upper][:3, 3]  # a limb runs along its z axis from its joint
+            reach = model.parts[upper].length + model.parts[forearm].length + s.near_cap
+            around = points[np.linalg.norm(points - shoulder, axis=1) < reach]
+            if len(around) and (
+                self._off_body(model, refit, around) < self._off_body(model, best, around)
+            ):
+                best = _with_parts_of(best, refit, arm)
+        return best, tuple(refits)
+
+    def _from_hanging(
+        self,
+        model: ArticulatedModel,
+        cues: Cues,
+        criteria: Criteria,
+        best: Fit,
+        hang: set[str],
+        moving: set[str],
+    ) -> tuple[Fit, Fit]:
+        """``best`` with the parts ``hang`` hanging plumb, and the fit from there of the
+        parts ``moving`` alone: a refit of the whole body would move the other limbs too,
+        by points that cannot judge them."""
+        still: dict[str, Granularity] = {n: "off" for n in model.parts if n not in moving}
+        only = dataclasses.replace(criteria, granularity={**criteria.granularity, **still})
+        hung = model.copy()
+        hung.poses.update({name: pose.copy() for name, pose in best.poses.items()})
+        hung.hang_unseen(hang, 1.0)
+        return dataclasses.replace(best, poses=dict(hung.poses)), fit(hung, cues, only)
 
     def _off_body(self, model: ArticulatedModel, fitted: Fit, points: Array) -> float:
         """Mean distance of ``points`` from the fitted body, each capped at ``near_cap``."""
@@ -480,6 +518,15 @@ def _extrapolate(before: Matrix, now: Matrix, share: float) -> Matrix:
 
 
 # -- documents ----------------------------------------------------------------------------
+
+
+def _with_parts_of(best: Fit, refit: Fit, parts: set[str]) -> Fit:
+    """``refit``'s poses, with its support and weight for ``parts``: the parts it held
+    still have no measures in it, and theirs stay ``best``'s."""
+    support, weight = dict(best.support), dict(best.weight)
+    for name in parts:
+        support[name], weight[name] = refit.support[name], refit.weight[name]
+    return dataclasses.replace(best, poses=refit.poses, support=support, weight=weight)
 
 
 def observation_of(

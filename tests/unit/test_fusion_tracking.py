@@ -116,8 +116,9 @@ def test_a_sitting_persons_shins_stay_under_the_knees():
         k for k, f in enumerate(frames) if f.label.activity == "sit" and f.label.phase == "activity"
     ]
 
-    def ankles_off(settings: Settings) -> list[float]:
-        tracker, off = BodyTracker(settings), []
+    def ankles_off(settings: Settings) -> tuple[list[float], list[tuple[int, ...]]]:
+        """The worse ankle's distance from the truth, and the refits run, per seated frame."""
+        tracker, off, refits = BodyTracker(settings), [], []
         for frame in frames:
             tracker.predict(frame.observation.stamp)
             estimate = tracker.update(frame.observation)
@@ -126,10 +127,40 @@ def test_a_sitting_persons_shins_stay_under_the_knees():
             off.append(
                 max(np.linalg.norm(mine[a] - frame.truth[a]) for a in ("l_ankle", "r_ankle"))
             )
-        return [off[k] for k in seated]
+            refits.append(estimate.refits)
+        return [off[k] for k in seated], [refits[k] for k in seated]
 
     assert len(seated) >= 10
-    refitted = ankles_off(Settings())
+    refitted, runs = ankles_off(Settings())
     assert max(refitted) <= 0.15, refitted
-    folded = ankles_off(Settings(refit_support=0.0))  # the refit off
-    assert max(folded) > 0.3, folded
+    # the estimates say what ran: seated shins are refitted, within the fit's iterations
+    assert sum(map(len, runs)) >= len(seated), runs
+    assert all(1 <= n <= Settings().criteria.max_iterations for r in runs for n in r), runs
+    folded, none = ankles_off(Settings(shin_refit_support=0.0, arm_refit_support=0.0))
+    assert max(folded) > 0.3, folded  # the refits off
+    assert not any(none), none
+
+
+def test_a_walkers_arm_that_lost_its_points_is_found_again():
+    # Walking towards the sensor, the arm that the prediction carried past the turn of its
+    # swing lost its points (the torso took them) and the hand ray held the hand on the
+    # ray at any depth: 60 cm behind the body.  Refitted from hanging, it finds them again.
+    sequence = next(s for s in activity_set() if s.name == "walk-f-00")
+    frames = list(islice(frames_of(sequence), 60))
+    walking = [k for k, f in enumerate(frames) if f.label.phase == "activity"]
+
+    def hand_off(settings: Settings) -> list[float]:
+        tracker, off = BodyTracker(settings), []
+        for frame in frames:
+            tracker.predict(frame.observation.stamp)
+            estimate = tracker.update(frame.observation)
+            assert estimate is not None and not estimate.lost
+            mine = feature_points(estimate.model.shape, estimate.model.poses)
+            off.append(float(np.linalg.norm(mine["l_hand"] - frame.truth["l_hand"])))
+        return [off[k] for k in walking]
+
+    assert len(walking) >= 15
+    found = hand_off(Settings())
+    assert max(found) <= 0.2, found  # within a forearm's width of the swing, not behind the body
+    lost = hand_off(Settings(arm_refit_support=0.0))  # the arm's refit off
+    assert max(lost) > 0.4, lost
