@@ -161,6 +161,6 @@ def test_a_walkers_arm_that_lost_its_points_is_found_again():
 
     assert len(walking) >= 15
     found = hand_off(Settings())
-    assert max(found) <= 0.2, found  # within a forearm's width of the swing, not behind the body
+    assert max(found) <= 0.2, found
     lost = hand_off(Settings(arm_refit_support=0.0))  # the arm's refit off
     assert max(lost) > 0.4, lost
