@@ -19,7 +19,7 @@
   19,840-point frames, at 10 iterations and as it runs; beside one rigid Open3D ICP of
   the same points, 10 iterations, as a baseline; and the latency from a cloud's arrival to
   its body model on a real bus.  A frame's fits are the body's and the refit of each
-  poorly seen shin; its iterations and the time per iteration count them all.
+  poorly seen limb; its iterations and the time per iteration count them all.
 - **Plausibility**: the checker on bodies of the four age classes (statures across each
   range, builds 0.85–1.2, postures within the joint limits; their sizes exact, and with
   2 cm of noise as the cloud measures them) and on broken ones (a head, an arm,
@@ -393,8 +393,7 @@ def run() -> str:
     out += "\n" + table(
         "Fusion speed (one core; the seed: 10–14 Hz on a 3.2 GHz Pentium 4)",
         ["loop", "frame", "frames per second", "fits per frame", "iterations per frame",
-         "per iteration",
-         "time ratio", "target"],
+         "per iteration", "time ratio", "target"],
         _speed(),
     )  # fmt: skip
     out += "\n" + table(

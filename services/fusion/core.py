@@ -7,8 +7,9 @@ rays of the face and the hands in the tracker's frame) and returns an :class:`Es
 A person is found in the first cloud (:mod:`services.fusion.initial`); a track whose
 torso loses its support, or whose fit leaves a large residual, for several frames in a
 row is lost, and the next frame looks for a person afresh.  A shin that shows few points
-(a sitting person's) hangs plumb below its knee unless a fit from there finds it better.
-Each estimate carries the plausibility checker's verdict.
+(a sitting person's) hangs plumb below its knee unless a fit from there finds it better;
+an arm that lost its points (a walker's) is fitted again from hanging.  Each estimate
+carries the plausibility checker's verdict.
 
 :func:`observation_of` turns the documents (PointCloud, Face, Hand and their
 CameraInfo) into an observation, :func:`body_message` an estimate into a BodyModel and
