@@ -6,10 +6,11 @@ model to where its parts' last motion takes it at the next stamp, and
 rays of the face and the hands in the tracker's frame) and returns an :class:`Estimate`.
 A person is found in the first cloud (:mod:`services.fusion.initial`); a track whose
 torso loses its support, or whose fit leaves a large residual, for several frames in a
-row is lost, and the next frame looks for a person afresh.  A shin that shows few points
-(a sitting person's) hangs plumb below its knee unless a fit from there finds it better;
-an arm that lost its points (a walker's) is fitted again from hanging.  Each estimate
-carries the plausibility checker's verdict.
+row is lost, and the next frame looks for a person afresh.  Points that stay away from
+the body (a chair beside the legs: :mod:`services.fusion.scene`) are left out of the fit.
+A shin that shows few points (a sitting person's) hangs plumb below its knee unless the
+fit or a fit from there finds it better; an arm that lost its points (a walker's) is
+fitted again from hanging.  Each estimate carries the plausibility checker's verdict.
 
 :func:`observation_of` turns the documents (PointCloud, Face, Hand and their
 CameraInfo) into an observation, :func:`body_message` an estimate into a BodyModel and
@@ -43,10 +44,12 @@ from services.fusion.icp import (
     closest_on_ray,
     distance_to_body,
     fit,
+    in_box,
 )
 from services.fusion.initial import Detection, find_person, initial_model
 from services.fusion.model import ArticulatedModel, rescaled
 from services.fusion.plausibility import Check, Measurements, PlausibilityChecker
+from services.fusion.scene import StillScene
 
 Array = NDArray[np.float64]
 FeatureKind = Literal["face", "hand"]
@@ -99,8 +102,9 @@ class Settings:
     shin_refit_support : float
         A lower leg that matched fewer 3D points than this is not left where the fit put
         it: it hangs plumb below its knee, and is fitted again from there (it and its
-        thigh move, the rest of the body is held); the refit is kept when it leaves the
-        cloud around the legs nearer the body than the hanging shin does.
+        thigh move, the rest of the body is held); of the fit, the hanging shin and the
+        refit, the one that leaves the cloud around the legs nearest the body is kept (the
+        fit only with the still scene on).
     near_cap : float
         How far off (metres) a point counts at most in that comparison: a point of the
         wall or the chair counts as much against either fit.
@@ -108,6 +112,17 @@ class Settings:
         A lower arm that matched fewer 3D points than this (1: none) has lost them: the arm is
         fitted again from hanging (it alone moves), and the refit is kept when it leaves
         the cloud within the arm's reach of the shoulder nearer the body than the fit.
+    still_frames : int
+        A voxel around the body that has held points in this many frames, none of them
+        nearer than ``still_margin`` to the fitted body since one was, is the still scene's
+        (a chair beside the legs), and its points are left out of the fit
+        (:class:`~.scene.StillScene`); 0: nothing is left out.  At 5 and 10 the chair's
+        parts that a person sitting down uncovers were still counting when the shins took
+        them.
+    still_margin : float
+        See ``still_frames`` (metres).
+    still_voxel : float
+        The still scene's voxel edge (metres).
     """
 
     criteria: Criteria = field(default_factory=Criteria)
@@ -125,6 +140,9 @@ class Settings:
     shin_refit_support: float = 130.0
     near_cap: float = 0.10
     arm_refit_support: float = 1.0
+    still_frames: int = 3
+    still_margin: float = 0.04
+    still_voxel: float = 0.03
 
 
 @dataclass(frozen=True)
@@ -216,6 +234,7 @@ class BodyTracker:
         self._last: tuple[float, dict[str, Matrix]] | None = None
         self._before: tuple[float, dict[str, Matrix]] | None = None
         self._misses = 0
+        self._scene: StillScene | None = None
 
     # -- the track --
 
@@ -226,6 +245,10 @@ class BodyTracker:
         self.person_ += 1
         self._last = self._before = None
         self._misses = 0
+        s = self.settings
+        self._scene = (  # a new person: what stayed away from the last one may be this one
+            StillScene(s.still_voxel, s.still_frames, s.still_margin) if s.still_frames else None
+        )
 
     def predict(self, stamp: float) -> None:
         """Move each part on by ``prediction`` of its motion over the last frame."""
@@ -256,8 +279,9 @@ class BodyTracker:
         if first:
             criteria = dataclasses.replace(criteria, max_iterations=s.first_iterations)
         points = observation.points
+        points = points[points[:, 2] > s.floor]
         cues = Cues(
-            points=points[points[:, 2] > s.floor],
+            points=points if self._scene is None else points[~self._scene.mask(points)],
             rays=self._rays(model, observation.features),
             point_weight=s.weights.points,
         )
@@ -277,6 +301,7 @@ class BodyTracker:
         check = self.checker.check(self.measure(model, angles))
         if model.bend_hinges_into_range():  # the verdict stays that of the fit as it was
             angles = model.posture().angles
+        self._count_still(model, points)
         poses = {k: v.copy() for k, v in model.poses.items()}
         self._before, self._last = self._last, (observation.stamp, poses)
         estimate = Estimate(
@@ -307,12 +332,13 @@ class BodyTracker:
         limit, the person's at 90) and, carried on frame after frame, it never came back:
         the points of the true shin lay outside every part's box.  Hanging is where such a
         shin most likely is (as for an unseen limb, ``hang``), and from there a fit finds a
-        shin that is seen after all.  Of the hanging shin and its refit, the one that leaves
-        the points below the hips (the torso's base + 10 cm) nearer the body is kept.  The
-        fit as it was is not a candidate: a shin folded onto the thigh covers the thigh's
-        points (and the chair's) as well as the unfolded one does (tried: the sitting knees
-        stayed folded), and a shin's own support cannot tell either, since the folded one
-        takes the thigh's points.
+        shin that is seen after all.  Of the hanging shin, its refit and the fit as it was,
+        the one that leaves the points below the hips (the torso's base + 10 cm) nearer the
+        body is kept: a balancing person's lifted shin, as poorly seen, is truly where the
+        fit put it.  The fit is a candidate only while the still scene is left out of the
+        points: a shin folded under the seat covers the chair's points (and the thigh's)
+        better than the true one does (tried: the sitting knees stayed folded), and a
+        shin's own support cannot tell either.
 
         Arms: a lower arm that matched no point has lost them.  A walker's arm that the
         prediction carried past the turn of its swing lay beyond ``max_distance`` of its
@@ -334,10 +360,10 @@ class BodyTracker:
             thigh = shin.replace("lower", "upper")
             hanging, refit = self._from_hanging(model, cues, criteria, best, {shin}, {thigh, shin})
             refits.append(refit.iterations)
-            if self._off_body(model, refit, legs) < self._off_body(model, hanging, legs):
-                best = _with_parts_of(best, refit, {thigh, shin})
-            else:
-                best = hanging
+            candidates = [_with_parts_of(best, refit, {thigh, shin}), hanging]
+            if self._scene is not None:  # the chair's points are out
+                candidates.append(best)
+            best = min(candidates, key=lambda c: self._off_body(model, c, legs))
         for forearm in ("lower_arm_left", "lower_arm_right"):
             if forearm not in model.parts or best.support.get(forearm, 0.0) >= s.arm_refit_support:
                 continue
@@ -372,6 +398,16 @@ class BodyTracker:
         hung.poses.update({name: pose.copy() for name, pose in best.poses.items()})
         hung.hang_unseen(hang, 1.0)
         return dataclasses.replace(best, poses=dict(hung.poses)), fit(hung, cues, only)
+
+    def _count_still(self, model: ArticulatedModel, points: Array) -> None:
+        """Count the frame's points, those left out included, into the still scene."""
+        if self._scene is None:
+            return
+        c = self.settings.criteria
+        box = _around(model, c.body_margin + c.limb_margin + c.max_distance)  # the fit's reach
+        near = points[in_box(points, box)]
+        distance = distance_to_body(model, model.poses, near, self._scene.margin)
+        self._scene.update(near, distance, box)
 
     def _off_body(self, model: ArticulatedModel, fitted: Fit, points: Array) -> float:
         """Mean distance of ``points`` from the fitted body, each capped at ``near_cap``."""
@@ -500,6 +536,17 @@ class BodyTracker:
 def _world(model: ArticulatedModel, part: str, local: Array) -> Array:
     pose = model.poses[part]
     return pose[:3, :3] @ local + pose[:3, 3]
+
+
+def _around(model: ArticulatedModel, margin: float) -> tuple[Array, Array]:
+    """Lower and upper corner of the box around every part grown by ``margin``."""
+    ends = [
+        pose[:3, 3] + end * pose[:3, 2]  # a part runs along its z axis from its joint
+        for name, pose in model.poses.items()
+        for end in (0.0, model.parts[name].length)
+    ]
+    grow = margin + max(max(c.major_top, c.major_bottom) for c in model.parts.values())
+    return np.min(ends, axis=0) - grow, np.max(ends, axis=0) + grow
 
 
 def _off_ray(feature: Feature, point: Array) -> float:

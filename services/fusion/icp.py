@@ -420,7 +420,7 @@ class _Geometry:
         return (world - reach)[fitted].min(axis=0), (world + reach)[fitted].max(axis=0)
 
 
-def _in_box(points: Array, box: tuple[Array, Array]) -> NDArray[np.bool_]:
+def in_box(points: Array, box: tuple[Array, Array]) -> NDArray[np.bool_]:
     """Points inside the axis-aligned ``box`` (lower and upper corner)."""
     lo, hi = box
     x, y, z = points[:, 0], points[:, 1], points[:, 2]
@@ -536,7 +536,7 @@ class _Sample:
     @classmethod
     def draw(cls, geo: _Geometry, poses: NDArray, cues: Cues, criteria: Criteria) -> _Sample:
         reach = criteria.body_margin + criteria.limb_margin + criteria.max_distance
-        free = cues.points[_in_box(cues.points, geo.body_box(poses, reach))]
+        free = cues.points[in_box(cues.points, geo.body_box(poses, reach))]
         points = np.concatenate([free, cues.body_points, *cues.part_points.values()])
         known = np.arange(len(points)) >= len(free)
         loose = len(free) + len(cues.body_points)
@@ -567,7 +567,7 @@ class _Sample:
 
     def support(self, geo: _Geometry, poses: NDArray, criteria: Criteria) -> Array:
         """Points of the frame that match each part (all, not only the kept ones)."""
-        in_body = self.cloud_known | _in_box(self.cloud, geo.body_box(poses, criteria.body_margin))
+        in_body = self.cloud_known | in_box(self.cloud, geo.body_box(poses, criteria.body_margin))
         _, part, _ = self.every.match(geo, poses, in_body, len(self.cloud), criteria)
         return np.bincount(part, minlength=len(geo.names)).astype(float)
 
@@ -582,7 +582,7 @@ def _pairs(
     """
     count = len(geo.names)
     # Step 1: the whole body's box; points known to be on the body stay.
-    in_body = sample.known | _in_box(sample.points, geo.body_box(poses, criteria.body_margin))
+    in_body = sample.known | in_box(sample.points, geo.body_box(poses, criteria.body_margin))
     # Steps 2 and 4: each part's box, the closest points, the overlap policy, the gate.
     pair, part, model_points = sample.thinned.match(
         geo, poses, in_body, len(sample.points), criteria

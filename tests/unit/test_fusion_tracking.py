@@ -106,39 +106,53 @@ def test_a_track_without_its_person_is_lost_and_the_person_found_again_as_a_new_
     assert again is not None and again.person == 2 and not again.lost
 
 
+def _ankles_off(
+    name: str, frames: int, activity: str, settings: Settings
+) -> tuple[list[float], list[tuple[int, ...]]]:
+    """The worse ankle's distance from the truth, and the refits run, per frame of the
+    ``activity`` in the first ``frames`` frames of the activity set's sequence ``name``."""
+    sequence = next(s for s in activity_set() if s.name == name)
+    tracker, off, refits = BodyTracker(settings), [], []
+    for frame in islice(frames_of(sequence), frames):
+        tracker.predict(frame.observation.stamp)
+        estimate = tracker.update(frame.observation)
+        assert estimate is not None and not estimate.lost
+        if frame.label.activity != activity or frame.label.phase != "activity":
+            continue
+        mine = feature_points(estimate.model.shape, estimate.model.poses)
+        off.append(max(np.linalg.norm(mine[a] - frame.truth[a]) for a in ("l_ankle", "r_ankle")))
+        refits.append(estimate.refits)
+    assert len(off) >= 10, off
+    return off, refits
+
+
 def test_a_sitting_persons_shins_stay_under_the_knees():
-    # Seated, the shins show few points below the thighs: the fit alone folded them up
-    # under the thighs (the ankles 40-50 cm off); hung plumb, or refitted from there, they
-    # stay under the knees.
-    sequence = next(s for s in activity_set() if s.name == "sit-f-04")
-    frames = list(islice(frames_of(sequence), 72))
-    seated = [
-        k for k, f in enumerate(frames) if f.label.activity == "sit" and f.label.phase == "activity"
-    ]
-
-    def ankles_off(settings: Settings) -> tuple[list[float], list[tuple[int, ...]]]:
-        """The worse ankle's distance from the truth, and the refits run, per seated frame."""
-        tracker, off, refits = BodyTracker(settings), [], []
-        for frame in frames:
-            tracker.predict(frame.observation.stamp)
-            estimate = tracker.update(frame.observation)
-            assert estimate is not None and not estimate.lost
-            mine = feature_points(estimate.model.shape, estimate.model.poses)
-            off.append(
-                max(np.linalg.norm(mine[a] - frame.truth[a]) for a in ("l_ankle", "r_ankle"))
-            )
-            refits.append(estimate.refits)
-        return [off[k] for k in seated], [refits[k] for k in seated]
-
-    assert len(seated) >= 10
-    refitted, runs = ankles_off(Settings())
-    assert max(refitted) <= 0.15, refitted
+    # Seated, the shins show few points below the thighs, and the chair stands beside them:
+    # the fit folded them up under the seat (the ankles 40-57 cm off), onto the chair's
+    # legs and its seat's edge.  With the chair's points left out (the still scene) and the
+    # shins refitted from hanging, they stay under the knees.
+    seated, runs = _ankles_off("sit-m-00", 73, "sit", Settings())
+    assert max(seated) <= 0.1, seated
     # the estimates say what ran: seated shins are refitted, within the fit's iterations
-    assert sum(map(len, runs)) >= len(seated), runs
+    assert sum(bool(r) for r in runs) >= len(seated) / 2, runs
     assert all(1 <= n <= Settings().criteria.max_iterations for r in runs for n in r), runs
-    folded, none = ankles_off(Settings(shin_refit_support=0.0, arm_refit_support=0.0))
-    assert max(folded) > 0.3, folded  # the refits off
+    with_chair, _ = _ankles_off("sit-m-00", 73, "sit", Settings(still_frames=0))
+    assert max(with_chair) > 0.3, with_chair  # the chair's points in, the shins' refit alone
+    alone = Settings(still_frames=0, shin_refit_support=0.0, arm_refit_support=0.0)
+    folded, none = _ankles_off("sit-m-00", 73, "sit", alone)
+    assert max(folded) > 0.3, folded  # the fit alone
     assert not any(none), none
+
+
+def test_a_balancing_persons_lifted_shin_stays_where_the_fit_put_it():
+    # A lifted shin shows as few points as a seated one, and is truly where the fit put
+    # it: of the fit, the shin hanging and its refit, the fit leaves the cloud nearest the
+    # body.  Without the still scene the fit is no candidate (the chair would win it) and
+    # the shin was left hanging, the foot 20-26 cm off.
+    kept, _ = _ankles_off("balance-m-00", 89, "balance", Settings())
+    assert np.percentile(kept, 95) <= 0.05, kept
+    hung, _ = _ankles_off("balance-m-00", 89, "balance", Settings(still_frames=0))
+    assert np.median(hung) >= 0.15, hung
 
 
 def test_a_walkers_arm_that_lost_its_points_is_found_again():
