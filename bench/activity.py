@@ -14,6 +14,7 @@ The plots go to ``bench/activity-learning.png`` and ``bench/activity-beta.png``.
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import hashlib
 import os
@@ -50,16 +51,34 @@ HERE = Path(__file__).parent
 DATA = Path(os.environ.get("HRI_DATA", "data")) / "activity"
 JOBS = os.cpu_count() or 1
 #: The tracked bodies of each sequence, kept between runs (rendering and tracking the
-#: 220 sequences takes half an hour on two cores; their features, seconds), each file
+#: 220 sequences takes about 50 minutes on two cores; their features, seconds), each file
 #: named by a digest of its sequence and of the code that renders and tracks it.
 TRACKED = DATA.parent / "activity-tracked"
 ROOT = HERE.parent
-_TRACKING_CODE = hashlib.sha256(
-    b"".join(path.read_bytes() for path in sorted([
-        *ROOT.glob("services/fusion/*.py"), *ROOT.glob("common/messages/*.py"),
-        ROOT / "bench/fusion.py",
-    ]))
-).hexdigest()  # fmt: skip
+
+
+def _code_digest(paths: list[Path]) -> str:
+    """A digest of what the modules at ``paths`` do: their syntax trees without
+    docstrings, so that an edit of a comment, a docstring or the layout keeps the tracked
+    bodies, and an edit of the code makes them again."""
+    digest = hashlib.sha256()
+    for path in sorted(paths):
+        tree = ast.parse(path.read_text(), str(path))
+        for node in ast.walk(tree):
+            body = getattr(node, "body", None)
+            if (
+                isinstance(body, list) and body and isinstance(body[0], ast.Expr)
+                and isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str)
+            ):  # fmt: skip
+                node.body = body[1:] or [ast.Pass()]  # type: ignore[attr-defined]
+        digest.update(ast.dump(tree).encode())
+    return digest.hexdigest()
+
+
+_TRACKING_CODE = _code_digest([
+    *ROOT.glob("services/fusion/*.py"), *ROOT.glob("services/sensors/*.py"),
+    *ROOT.glob("common/*.py"), *ROOT.glob("common/messages/*.py"), ROOT / "bench/fusion.py",
+])  # fmt: skip
 #: Training sequences per activity of the learning-speed analysis (seed Fig. 9), with the
 #: seed's validation and test sequences (training.SIZES).
 LEARNING_SIZES = (2, 4, 6, 8, 10)

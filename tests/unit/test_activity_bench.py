@@ -1,12 +1,14 @@
-"""The activity bench's table of tracking against the truth, on hand-made features."""
+"""The activity bench's table of tracking against the truth, on hand-made features, and
+the digest its tracked bodies are kept by."""
 
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 
-from bench.activity import _tracking_errors
+from bench.activity import _code_digest, _tracking_errors
 from services.activity.dataset import Labelled
 from services.activity.features import FEATURE_BY_NAME, FEATURES
 
@@ -60,3 +62,19 @@ def test_the_title_says_how_many_sequences_were_left_out():
     assert "left out" not in _tracking_errors(truth, truth).splitlines()[0]
     title = _tracking_errors(truth, [], left_out=3).splitlines()[0]
     assert title.endswith(": 3")
+
+
+def test_the_tracked_bodies_are_kept_through_a_docstring_edit_and_made_again_for_code(
+    tmp_path: Path,
+):
+    module = tmp_path / "tracker.py"
+
+    def digest(text: str) -> str:
+        module.write_text(text)
+        return _code_digest([module])
+
+    first = digest('"""Tracks."""\nREACH = 0.1  # m\n\ndef fit():\n    return REACH\n')
+    reworded = digest('"""A."""\nREACH = 0.1\n\n\ndef fit():\n    """Fit."""\n    return  REACH\n')
+    retuned = digest('"""Tracks."""\nREACH = 0.2  # m\n\ndef fit():\n    return REACH\n')
+    assert reworded == first
+    assert retuned != first
