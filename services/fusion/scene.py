@@ -46,7 +46,7 @@ class StillScene:
         The region of the last update (lower and upper corner); None before the first.
     """
 
-    def __init__(self, voxel: float = 0.03, frames: int = 10, margin: float = 0.04) -> None:
+    def __init__(self, voxel: float = 0.03, frames: int = 3, margin: float = 0.04) -> None:
         if voxel <= 0 or frames < 1 or margin < 0:
             raise ValueError(
                 f"still scene: voxel > 0, frames >= 1 and margin >= 0 expected, got "

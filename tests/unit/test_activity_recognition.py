@@ -373,8 +373,9 @@ def test_adding_an_activity_trains_one_network_and_leaves_the_others_as_they_are
     recognizer.fit_activity("clap", X, a == 2, features=[90, 1], validation=(Xv, av == 2))
     assert recognizer.activities == ("wave", "bow", "clap")
     after = recognizer.outputs(Xt)
-    np.testing.assert_array_equal(after[:, :2], before)
     assert all(recognizer.detectors_[a].network is n for a, n in networks.items())
+    # the same networks; beside a third, a CPU's vector units may round their sums apart
+    np.testing.assert_allclose(after[:, :2], before, rtol=1e-12, atol=0)
     # retraining one keeps its place and leaves the others too
     recognizer.fit_activity("wave", X, a == 0, features=[5], validation=(Xv, av == 0))
     assert recognizer.activities == ("wave", "bow", "clap")

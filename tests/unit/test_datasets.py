@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
 import json
+import math
 from collections import Counter
 from pathlib import Path
 
 import pytest
+from lxml import etree
 
 from common.messages import decode
 from common.messages.truth import ActivityLabel
@@ -82,10 +85,45 @@ def test_generate_writes_an_index_and_keeps_what_is_done(tmp_path, monkeypatch):
     assert json.loads((tmp_path / "tracking" / "index.json").read_text()) == index
 
 
+def _same_document(rendered: bytes, committed: bytes) -> bool:
+    """The same document, its numbers to within rounding: a CPU with other vector units
+    (AVX-512 or not) rounds a float's last bit differently in a covariance's eigenvectors."""
+    if rendered == committed:
+        return True
+    a, b = etree.fromstring(rendered), etree.fromstring(committed)
+    for x, y in itertools.zip_longest(a.iter(), b.iter()):
+        if x is None or y is None or x.tag != y.tag or set(x.attrib) != set(y.attrib):
+            return False
+        for value, other in [(x.text, y.text), *((x.get(k), y.get(k)) for k in x.attrib)]:
+            if value != other and not _close(value, other):
+                return False
+    return True
+
+
+def _close(value: str | None, other: str | None) -> bool:
+    try:
+        return math.isclose(float(value or ""), float(other or ""), rel_tol=1e-9, abs_tol=1e-12)
+    except ValueError:
+        return False
+
+
 def test_the_committed_samples_are_what_make_samples_renders(tmp_path):
     for sequence, span in datasets.samples():
         path = tmp_path / f"{sequence.name}.mcap"
         datasets.render(sequence, path, span=span)
         committed = RECORDINGS / path.name
         assert committed.exists(), f"run 'make samples' to create {committed}"
-        assert path.read_bytes() == committed.read_bytes(), f"{committed} is stale: make samples"
+        rendered, kept = list(Recording(path)), list(Recording(committed))
+        assert len(rendered) == len(kept), f"{committed} is stale: make samples"
+        for new, old in zip(rendered, kept, strict=True):
+            assert (new.key, new.log_time_ns) == (old.key, old.log_time_ns), committed
+            assert _same_document(new.data, old.data), f"{committed} is stale ({new.key})"
+
+
+def test_a_sample_that_differs_in_more_than_rounding_is_stale():
+    document = b'<Tracks stamp="1.5"><ellipse u="205.48716260697827" kind="hand"/></Tracks>'
+    rounded = document.replace(b"205.48716260697827", b"205.48716260697830")
+    assert _same_document(document, rounded)
+    assert not _same_document(document, document.replace(b"205.487", b"205.488"))
+    assert not _same_document(document, document.replace(b"hand", b"face"))
+    assert not _same_document(document, document.replace(b' kind="hand"', b""))
