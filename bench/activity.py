@@ -51,7 +51,7 @@ HERE = Path(__file__).parent
 DATA = Path(os.environ.get("HRI_DATA", "data")) / "activity"
 JOBS = os.cpu_count() or 1
 #: The tracked bodies of each sequence, kept between runs (rendering and tracking the
-#: 220 sequences takes about 50 minutes on two cores; their features, seconds), each file
+#: 220 sequences takes 30-50 minutes on two cores; their features, seconds), each file
 #: named by a digest of its sequence and of the code that renders and tracks it.
 TRACKED = DATA.parent / "activity-tracked"
 ROOT = HERE.parent

@@ -44,7 +44,6 @@ from services.fusion.icp import (
     closest_on_ray,
     distance_to_body,
     fit,
-    in_box,
 )
 from services.fusion.initial import Detection, find_person, initial_model
 from services.fusion.model import ArticulatedModel, rescaled
@@ -405,9 +404,10 @@ class BodyTracker:
             return
         c = self.settings.criteria
         box = _around(model, c.body_margin + c.limb_margin + c.max_distance)  # the fit's reach
-        near = points[in_box(points, box)]
-        distance = distance_to_body(model, model.poses, near, self._scene.margin)
-        self._scene.update(near, distance, box)
+        margin = self._scene.margin
+        self._scene.update(
+            points, box, lambda near: distance_to_body(model, model.poses, near, margin)
+        )
 
     def _off_body(self, model: ArticulatedModel, fitted: Fit, points: Array) -> float:
         """Mean distance of ``points`` from the fitted body, each capped at ``near_cap``."""

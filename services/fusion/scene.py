@@ -12,6 +12,8 @@ who walks on leaves theirs behind.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -69,13 +71,16 @@ class StillScene:
         out[inside] = _member(self._keys(points[inside]), still)
         return out
 
-    def update(self, points: Array, distance: Array, box: tuple[Array, Array]) -> StillScene:
-        """Count one frame: ``points`` (all of them, the scene's included), each one's
-        ``distance`` to the fitted body, and the region ``box`` around the body."""
-        inside = in_box(points, box)
-        keys = self._keys(points[inside])
+    def update(
+        self, points: Array, box: tuple[Array, Array], distance: Callable[[Array], Array]
+    ) -> StillScene:
+        """Count one frame: ``points`` (all of them, the scene's included) and the region
+        ``box`` around the body; ``distance`` gives the fitted body's distance of the
+        points in the box (the only ones it is asked about: it is the costly part)."""
+        inside = points[in_box(points, box)]
+        keys = self._keys(inside)
         occupied = np.unique(keys)
-        near = np.unique(keys[distance[inside] < self.margin])
+        near = np.unique(keys[distance(inside) < self.margin])
         # a voxel that shows no point this frame keeps its count: the sensor's noise
         # moves a surface's points across voxels from frame to frame
         kept = self.keys_[in_box(self._centres(self.keys_), box) & ~_member(self.keys_, occupied)]
@@ -89,11 +94,9 @@ class StillScene:
 
     def _counts_of(self, keys: NDArray[np.int64]) -> NDArray[np.int64]:
         """The counts of ``keys`` so far (0 for a voxel not seen before)."""
+        at, known = _lookup(keys, self.keys_)
         counts = np.zeros(len(keys), np.int64)
-        if len(self.keys_):
-            at = np.minimum(np.searchsorted(self.keys_, keys), len(self.keys_) - 1)
-            known = self.keys_[at] == keys
-            counts[known] = self.counts_[at[known]]
+        counts[known] = self.counts_[at[known]]
         return counts
 
     def _centres(self, keys: NDArray[np.int64]) -> Array:
@@ -106,9 +109,16 @@ class StillScene:
         return (index[:, 0] << (2 * _BITS)) | (index[:, 1] << _BITS) | index[:, 2]
 
 
+def _lookup(
+    keys: NDArray[np.int64], sorted_keys: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], Mask]:
+    """Where each of ``keys`` is in ``sorted_keys`` (sorted, unique), and whether it is."""
+    if not len(sorted_keys):
+        return np.zeros(len(keys), np.int64), np.zeros(len(keys), bool)
+    at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
+    return at, sorted_keys[at] == keys
+
+
 def _member(keys: NDArray[np.int64], sorted_keys: NDArray[np.int64]) -> Mask:
     """Which of ``keys`` are in ``sorted_keys`` (sorted, unique)."""
-    if not len(sorted_keys):
-        return np.zeros(len(keys), bool)
-    at = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
-    return sorted_keys[at] == keys
+    return _lookup(keys, sorted_keys)[1]
