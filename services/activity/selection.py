@@ -11,7 +11,12 @@ fed the few that tell the most about it (seed §VI–VII, lines 6232–6520).
   (``R ≤ 0``), which is why a large β selects few.
 - :class:`HCFS`, the hill-climbing feature selector: a wrapper that greedily adds the
   feature with which a classifier does best on validation data (seed §VII-A), stopping at
-  ``k`` or when no feature improves it.
+  ``k`` or when no feature improves it.  The seed leaves "best" to its TEST; ours is the
+  lowest balanced log-loss (:func:`balanced_log_loss`).  A count of frames over the firing
+  threshold, tried first, is flat: once one feature rates every validation frame right
+  no candidate can beat it, so the selection stopped at one or two features that held on
+  4 validation sequences and not on the test's (a sit recognised on 51 % of its frames);
+  the loss still ranks how far inside the threshold the outputs lie.
 
 Mutual information and entropy are estimated from histograms (seed eq. 5): every feature
 is cut into ``bins`` bins of equal counts, the class is its own value.  The seed does not
@@ -178,19 +183,26 @@ class Classifier(Protocol):
     def predict_proba(self, X: Any) -> Array: ...
 
 
-def balanced_accuracy(y: ArrayLike, output: ArrayLike, threshold: float = 0.7) -> float:
-    """Mean of the hit rate on positives and the rejection rate on negatives, a positive
-    being an output over ``threshold`` (the seed's firing rule)."""
+#: Outputs are clipped this far from 0 and 1 before their logarithm: one confident
+#: mistake then costs ``−log 1e−6 ≈ 14`` rather than infinity.
+_CLIP = 1e-6
+
+
+def balanced_log_loss(y: ArrayLike, output: ArrayLike) -> float:
+    """Mean of the cross-entropy on the positives and on the negatives (each class counts
+    alike, however few frames it has), the outputs being the probability of the positive
+    class; 0.0 without frames."""
     y = np.asarray(y).astype(bool)
-    fired = np.asarray(output) > threshold
-    rates = [float(np.mean(fired[y])) if y.any() else None,
-             float(np.mean(~fired[~y])) if (~y).any() else None]  # fmt: skip
-    known = [r for r in rates if r is not None]
+    p = np.clip(np.asarray(output, dtype=float), _CLIP, 1.0 - _CLIP)
+    losses = [-np.log(p[y]).mean() if y.any() else None,
+              -np.log(1.0 - p[~y]).mean() if (~y).any() else None]  # fmt: skip
+    known = [float(v) for v in losses if v is not None]
     return float(np.mean(known)) if known else 0.0
 
 
 class HCFS(SelectorMixin, BaseEstimator):
-    """Hill-climbing feature selector: greedy forward selection wrapped around a classifier.
+    """Hill-climbing feature selector: greedy forward selection wrapped around a classifier,
+    each candidate set scored by the classifier's balanced log-loss on the validation data.
 
     Parameters
     ----------
@@ -199,24 +211,19 @@ class HCFS(SelectorMixin, BaseEstimator):
         ``predict_proba(X)`` (the probability of the positive class, (n,)).
     k : int
         Most features to select.
-    threshold : float
-        Output over which the classifier fires, for the validation score.
 
     Attributes
     ----------
     selected_ : ndarray of int
         Column indices, in the order they were selected.
-    scores_ : ndarray
-        Validation balanced accuracy after each addition.
+    losses_ : ndarray
+        Validation balanced log-loss (:func:`balanced_log_loss`) after each addition.
     n_features_in_ : int
     """
 
-    def __init__(
-        self, estimator: Callable[[], Classifier], k: int = 5, threshold: float = 0.7
-    ) -> None:
+    def __init__(self, estimator: Callable[[], Classifier], k: int = 5) -> None:
         self.estimator = estimator
         self.k = k
-        self.threshold = threshold
 
     def fit(
         self,
@@ -238,31 +245,29 @@ class HCFS(SelectorMixin, BaseEstimator):
         d = X.shape[1]
         self.n_features_in_ = d
         selected: list[int] = []
-        scores: list[float] = []
+        losses: list[float] = []
         total = sum(d - i for i in range(min(self.k, d)))
         done = 0
-        best_score = -np.inf
         while len(selected) < min(self.k, d):
-            best, best_candidate = -np.inf, -1
+            best, best_candidate = np.inf, -1
             for j in range(d):
                 if j in selected:
                     continue
                 columns = [*selected, j]
                 model = self.estimator()
                 model.fit(X[:, columns], y, validation=(Xv[:, columns], yv))
-                score = balanced_accuracy(yv, model.predict_proba(Xv[:, columns]), self.threshold)
-                if score > best:
-                    best, best_candidate = score, j
+                loss = balanced_log_loss(yv, model.predict_proba(Xv[:, columns]))
+                if loss < best:
+                    best, best_candidate = loss, j
                 done += 1
                 if progress is not None:
                     progress(done, total)
-            if best <= best_score:  # adding a feature no longer helps
+            if losses and best >= losses[-1]:  # adding a feature no longer helps
                 break
-            best_score = best
             selected.append(best_candidate)
-            scores.append(best)
+            losses.append(best)
         self.selected_ = np.array(selected, dtype=int)
-        self.scores_ = np.array(scores)
+        self.losses_ = np.array(losses)
         return self
 
     def _get_support_mask(self) -> NDArray[np.bool_]:

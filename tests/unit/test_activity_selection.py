@@ -9,7 +9,7 @@ from services.activity.network import FeedForwardNetwork
 from services.activity.selection import (
     HCFS,
     MIFS,
-    balanced_accuracy,
+    balanced_log_loss,
     discretise,
     entropy,
     mutual_information,
@@ -229,7 +229,7 @@ def test_hcfs_picks_the_informative_features_first_and_stops_when_nothing_helps(
         train_x, train_y, validation=validation, progress=lambda *a: calls.append(a)
     )
     assert list(hcfs.selected_) == [2, 4]
-    assert hcfs.scores_[1] > hcfs.scores_[0] > 0.8
+    assert hcfs.losses_[0] > hcfs.losses_[1] > 0.0
     assert hcfs.n_features_in_ == 6
     # every candidate is reported; the third round ran but added nothing
     total = 6 + 5 + 4 + 3
@@ -244,7 +244,27 @@ def test_hcfs_stops_at_k_and_after_a_perfect_feature():
     assert list(HCFS(MeanThreshold, k=1).fit(X, y).selected_) == [2]  # on the training data
     X[:, 0] = np.where(y == 1, 2.0, -2.0) + rng.uniform(-0.5, 0.5, 200)  # separates alone
     perfect = HCFS(MeanThreshold, k=3).fit(X, y)
-    assert list(perfect.selected_) == [0] and perfect.scores_[0] == 1.0
+    assert list(perfect.selected_) == [0]
+
+
+def test_hcfs_goes_on_past_a_feature_that_rates_every_frame_right():
+    """Two views of the class that each separate it alone: a second one still brings the
+    outputs further from the threshold, which a count of frames over it would not see."""
+    rng = np.random.default_rng(3)
+
+    def twins(n):
+        c = rng.integers(0, 2, n)
+        X = rng.normal(size=(n, 4))
+        X[:, 1] = 2 * c - 1 + rng.uniform(-0.6, 0.6, n)
+        X[:, 3] = 2 * c - 1 + rng.uniform(-0.6, 0.6, n)
+        return X, c
+
+    (X, y), validation = twins(300), twins(300)
+    alone = MeanThreshold().fit(X[:, [1]], y).predict_proba(validation[0][:, [1]])
+    assert np.array_equal(alone > 0.7, validation[1] == 1)  # one rates every frame right
+    hcfs = HCFS(MeanThreshold, k=3).fit(X, y, validation=validation)
+    assert sorted(hcfs.selected_) == [1, 3]
+    assert hcfs.losses_[1] < hcfs.losses_[0]
 
 
 def test_hcfs_around_the_network_finds_the_informative_features():
@@ -265,15 +285,13 @@ def test_hcfs_refuses_bad_k_and_validation_of_other_features():
         HCFS(MeanThreshold, k=2).fit(X, y, validation=(X[:, :5], y))
 
 
-def test_balanced_accuracy_of_hand_made_outputs():
-    y = np.array([1, 1, 1, 1, 0, 0])
-    output = np.array([0.9, 0.71, 0.7, 0.2, 0.1, 0.95])
-    # hits 2 of 4 positives (0.7 does not fire), rejects 1 of 2 negatives
-    assert balanced_accuracy(y, output) == pytest.approx((0.5 + 0.5) / 2)
-    assert balanced_accuracy(y, output, threshold=0.5) == pytest.approx((0.75 + 0.5) / 2)
-    assert balanced_accuracy([1, 1, 0, 0, 0, 0], [0.8, 0.8, 0, 0, 0, 0.8]) == pytest.approx(
-        (1.0 + 0.75) / 2
-    )
-    assert balanced_accuracy([1, 1], [0.9, 0.1]) == pytest.approx(0.5)  # positives only
-    assert balanced_accuracy([0, 0, 0], [0.9, 0.1, 0.0]) == pytest.approx(2 / 3)
-    assert balanced_accuracy([], []) == 0.0
+def test_balanced_log_loss_of_hand_made_outputs():
+    y = [1, 1, 0, 0, 0, 0]
+    output = [0.5, 0.25, 0.5, 0.5, 0.5, 0.5]
+    # positives: (ln 2 + ln 4) / 2; negatives: ln 2 each, their mean counting as much
+    assert balanced_log_loss(y, output) == pytest.approx((1.5 * np.log(2) + np.log(2)) / 2)
+    assert balanced_log_loss([1, 0], [1.0, 0.0]) == pytest.approx(0.0, abs=1e-5)
+    assert balanced_log_loss([1, 0], [0.0, 1.0]) == pytest.approx(-np.log(1e-6))  # clipped
+    assert balanced_log_loss([1, 1], [0.5, 0.5]) == pytest.approx(np.log(2))  # positives only
+    assert balanced_log_loss([0, 0, 0], [0.5, 0.5, 0.5]) == pytest.approx(np.log(2))
+    assert balanced_log_loss([], []) == 0.0
