@@ -106,7 +106,8 @@ class Settings:
         fit only with the still scene on).
     near_cap : float
         How far off (metres) a point counts at most in that comparison: a point of the
-        wall or the chair counts as much against either fit.
+        wall or the chair counts as much against either fit, and a chair point under a
+        shin folded onto it gains that fit at most this much.
     arm_refit_support : float
         A lower arm that matched fewer 3D points than this (1: none) has lost them: the arm is
         fitted again from hanging (it alone moves), and the refit is kept when it leaves
@@ -137,7 +138,7 @@ class Settings:
     unseen: float = 0.3
     hang: float = 0.3
     shin_refit_support: float = 130.0
-    near_cap: float = 0.10
+    near_cap: float = 0.04
     arm_refit_support: float = 1.0
     still_frames: int = 3
     still_margin: float = 0.04

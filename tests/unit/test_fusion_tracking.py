@@ -144,6 +144,17 @@ def test_a_sitting_persons_shins_stay_under_the_knees():
     assert not any(none), none
 
 
+def test_chair_points_under_a_folded_shin_do_not_win_it_the_comparison():
+    # Sitting down, her left shin folded under the seat for ten frames, onto chair points
+    # the still scene had not yet counted: with each point counting up to 10 cm, the fold
+    # left the points below the hips 0.1 mm nearer the body than the hanging shin did.
+    # Counting up to 4 cm, the chair's points gain the fold too little.
+    seated, _ = _ankles_off("sit-f-02", 78, "sit", Settings())
+    assert max(seated) <= 0.1, seated
+    folded, _ = _ankles_off("sit-f-02", 78, "sit", Settings(near_cap=0.10))
+    assert max(folded) > 0.3, folded
+
+
 def test_a_balancing_persons_lifted_shin_stays_where_the_fit_put_it():
     # A lifted shin shows as few points as a seated one, and is truly where the fit put
     # it: of the fit, the shin hanging and its refit, the fit leaves the cloud nearest the
