@@ -105,9 +105,10 @@ class Settings:
         refit, the one that leaves the cloud around the legs nearest the body is kept (the
         fit only with the still scene on).
     near_cap : float
-        How far off (metres) a point counts at most in that comparison: a point of the
-        wall or the chair counts as much against either fit, and a chair point under a
-        shin folded onto it gains that fit at most this much.
+        How far off (metres) a point counts at most in that comparison and in the arms'
+        (below, whose reach it also widens): a point of the wall or the chair counts as
+        much against either fit, and a chair point under a shin folded onto it gains that
+        fit at most this much.
     arm_refit_support : float
         A lower arm that matched fewer 3D points than this (1: none) has lost them: the arm is
         fitted again from hanging (it alone moves), and the refit is kept when it leaves
