@@ -113,6 +113,7 @@ def test_bad_body_models_give_an_error_and_the_service_goes_on(activity, recordi
         bus.subscribe(bus.key("activity", "state"), ActivityState, states, stream=False)
         bus.subscribe(bus.key("activity", "error"), Error, errors, stream=False)
         publisher = bus.publisher(bus.key(*key.split("/")), stream=False)
+        assert publisher.wait_for_subscribers(10)  # the route to activity has settled
         with spinning(bus):
             publisher.put(good)
             wait_for(lambda: [s for s in states.snapshot() if s.person == 7], timeout=10)
@@ -151,6 +152,7 @@ def test_a_lost_body_ends_its_activity_on_the_event_key(activity, recording):
         bus.subscribe(bus.key("activity", "event"), ActivityEvent, events, stream=False)
         publisher = bus.publisher(bus.key("sensors", "truth", "body"), stream=False)
         mine = lambda: [e for e in events.snapshot() if e.person == 9]  # noqa: E731
+        assert publisher.wait_for_subscribers(10)  # the route to activity has settled
         with spinning(bus):
             for model in waving:  # one at a time: a stream keeps only the newest
                 publisher.put(model)

@@ -57,6 +57,8 @@ def test_speakers_come_from_the_audio_and_bad_chunks_give_an_error(perception):
         bus.subscribe(bus.key("perception", "speakers"), Speakers, speakers, stream=False)
         bus.subscribe(bus.key("perception", "error"), Error, errors, stream=False)
         publisher = bus.publisher(bus.key("sensors", "audio"), stream=False)
+        # until the route to perception settles, a client's puts go nowhere
+        assert publisher.wait_for_subscribers(10)
         with spinning(bus):
             for k, azimuth in enumerate((30.0, 30.0, None, -45.0)):
                 publisher.put(_chunk(1.0 + 0.1 * k, azimuth))
