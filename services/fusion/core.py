@@ -28,6 +28,7 @@ from typing import Literal
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import linear_sum_assignment
 
 from common.body import PARTS, REPORTED_ANGLES, Matrix, transform
 from common.messages.body import BodyModel, Joint, Part, Plausibility
@@ -86,7 +87,8 @@ class Settings:
     lost_frames : int
         Misses in a row after which the track is lost.
     hand_gate : float
-        A hand ray farther than this (metres) from both hands is not used.
+        What leaving a hand ray out costs (metres) when hands go to arms: a ray farther
+        than this from both hands is not used (:meth:`BodyTracker._rays`).
     floor : float
         Points below this height (metres) are the floor, not the body: beside the feet
         they would pull the lower legs along the floor where the legs show few points.
@@ -420,13 +422,15 @@ class BodyTracker:
     def _rays(self, model: ArticulatedModel, features: Sequence[Feature]) -> tuple[Ray, ...]:
         """The face ray to the head, each hand ray to a lower arm's hand.
 
-        Hands go to arms one to one, the best pair first, by how far the ray passes from
-        the arm's hand, and twice as far as it passes on the other side of the body's
-        midplane from the arm's shoulder: by the hands alone, two hands that met in front
-        of the body (a far person's thin arms drawn into the torso's points, a clap)
-        could take each other's rays, and the swap would hold from then on.  A ray
-        farther than the gate from both hands is left out (someone else's hand, a false
-        detection).
+        Hands go to arms one to one, by the assignment of least total cost: a pair costs
+        how far the ray passes from the arm's hand, and twice as far as it passes on the
+        other side of the body's midplane from the arm's shoulder; a ray left out costs the
+        gate (someone else's hand, a false detection: a ray farther than the gate from both
+        hands is always left out).  The best pair first would hand two hands that met in
+        front of the body (a clap, a far person's thin arms drawn into the torso's points)
+        each other's rays as soon as one model hand passed nearer the other's ray, and the
+        swap would hold from then on; the least total keeps the hands' order across the
+        rays, as hands that meet do not pass through each other.
         """
         w = self.settings.weights
         shape = model.shape
@@ -447,29 +451,24 @@ class BodyTracker:
         def across(point: Array) -> float:  # signed distance from the midplane
             return float((point - torso[:3, 3]) @ torso[:3, 0])
 
-        def cost(feature: Feature, part: str) -> tuple[float, float]:
+        def cost(feature: Feature, part: str) -> float:
             hand = _world(model, part, hand_at[part])
             shoulder = _world(model, part.replace("lower", "upper"), np.zeros(3))
             seen = closest_on_ray(feature.origin, feature.direction, hand)
             wrong_side = max(-np.sign(across(shoulder)) * across(seen), 0.0)
-            return float(np.linalg.norm(seen - hand)), wrong_side
+            return float(np.linalg.norm(seen - hand)) + 2 * wrong_side
 
-        options = sorted(
-            (off + 2 * wrong_side, off, k, part)
-            for k, f in enumerate(features)
-            if f.kind == "hand"
-            for part in hand_at
-            for off, wrong_side in (cost(f, part),)
-        )
-        used_features: set[int] = set()
-        for _, distance, k, part in options:
-            if distance > self.settings.hand_gate or k in used_features:
-                continue
-            if any(r.part == part for r in rays):
-                continue
-            used_features.add(k)
-            f = features[k]
-            rays.append(Ray(part, hand_at[part], f.origin, f.direction, w.hand))
+        hands = [f for f in features if f.kind == "hand"]
+        arms = list(hand_at)
+        if not hands or not arms:
+            return tuple(rays)
+        # one column per arm, then one per ray for leaving a ray out
+        costs = np.full((len(hands), len(arms) + len(hands)), self.settings.hand_gate)
+        costs[:, : len(arms)] = [[cost(f, part) for part in arms] for f in hands]
+        for k, column in zip(*linear_sum_assignment(costs), strict=True):
+            if column < len(arms):
+                f = hands[k]
+                rays.append(Ray(arms[column], hand_at[arms[column]], f.origin, f.direction, w.hand))
         return tuple(rays)
 
     def _confidence(

@@ -107,10 +107,11 @@ def test_a_track_without_its_person_is_lost_and_the_person_found_again_as_a_new_
 
 
 def _ankles_off(
-    name: str, frames: int, activity: str, settings: Settings
+    name: str, frames: int, activity: str, settings: Settings, ends: str = "ankle"
 ) -> tuple[list[float], list[tuple[int, ...]]]:
-    """The worse ankle's distance from the truth, and the refits run, per frame of the
-    ``activity`` in the first ``frames`` frames of the activity set's sequence ``name``."""
+    """The worse ankle's (or other ``ends``') distance from the truth, and the refits run,
+    per frame of the ``activity`` in the first ``frames`` frames of the activity set's
+    sequence ``name``."""
     sequence = next(s for s in activity_set() if s.name == name)
     tracker, off, refits = BodyTracker(settings), [], []
     for frame in islice(frames_of(sequence), frames):
@@ -120,7 +121,8 @@ def _ankles_off(
         if frame.label.activity != activity or frame.label.phase != "activity":
             continue
         mine = feature_points(estimate.model.shape, estimate.model.poses)
-        off.append(max(np.linalg.norm(mine[a] - frame.truth[a]) for a in ("l_ankle", "r_ankle")))
+        pair = (f"l_{ends}", f"r_{ends}")
+        off.append(max(np.linalg.norm(mine[j] - frame.truth[j]) for j in pair))
         refits.append(estimate.refits)
     assert len(off) >= 10, off
     return off, refits
@@ -153,6 +155,15 @@ def test_chair_points_under_a_folded_shin_do_not_win_it_the_comparison():
     assert max(seated) <= 0.1, seated
     folded, _ = _ankles_off("sit-f-02", 78, "sit", Settings(near_cap=0.10))
     assert max(folded) > 0.3, folded
+
+
+def test_hands_that_meet_in_a_clap_keep_their_own_rays():
+    # Her hands met 5-12 cm apart (frames 54-56) and her left model hand passed nearer the
+    # right hand's ray: given the best pair first, it took that ray and the swap held (both
+    # wrists 20-45 cm off to the end of the clap).  The least total cost keeps each ray on
+    # its own hand.
+    clapping, _ = _ankles_off("clap-f-03", 80, "clap", Settings(), ends="wrist")
+    assert max(clapping) <= 0.15, clapping
 
 
 def test_a_balancing_persons_lifted_shin_stays_where_the_fit_put_it():
