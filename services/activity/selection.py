@@ -48,13 +48,22 @@ Codes = NDArray[np.int64]
 BINS = 5
 
 
+def _samples(X: ArrayLike, what: str = "X") -> Array:
+    """``X`` as a finite (samples, features) array; a ValueError naming ``what`` if not."""
+    X = np.asarray(X, dtype=float)
+    if X.ndim != 2:
+        raise ValueError(f"{what} must be 2-dimensional (samples, features), found shape {X.shape}")
+    bad = int(np.count_nonzero(~np.isfinite(X).all(axis=1)))
+    if bad:
+        raise ValueError(f"{what}: {bad} of {len(X)} samples hold a value that is not finite")
+    return X
+
+
 def discretise(X: ArrayLike, bins: int = BINS) -> Codes:
     """Each column of ``X`` (n, d) cut into at most ``bins`` bins of equal counts, as
     codes 0…bins−1; a column of at most ``bins`` distinct values (a binary feature, a
     constant) keeps one code per value."""
-    X = np.asarray(X, dtype=float)
-    if X.ndim != 2:
-        raise ValueError(f"X must be 2-dimensional (samples, features), found shape {X.shape}")
+    X = _samples(X)
     if bins < 2:
         raise ValueError(f"bins must be at least 2, found {bins}")
     codes = np.empty(X.shape, dtype=np.int64)
@@ -235,9 +244,12 @@ class HCFS(SelectorMixin, BaseEstimator):
         """Select on ``(X, y)``, scoring each candidate set on ``validation`` (default: the
         training data itself); ``progress(done, total)`` is called after each candidate."""
         _check_k(self.k)
-        X = np.asarray(X, dtype=float)
+        X = _samples(X)
         y = np.asarray(y, dtype=float)
-        Xv, yv = (X, y) if validation is None else (np.asarray(v, dtype=float) for v in validation)
+        if validation is None:
+            Xv, yv = X, y
+        else:
+            Xv, yv = _samples(validation[0], "validation X"), np.asarray(validation[1], dtype=float)
         if Xv.shape[1] != X.shape[1]:
             raise ValueError(
                 f"validation has {Xv.shape[1]} features, the training data {X.shape[1]}"
@@ -262,6 +274,11 @@ class HCFS(SelectorMixin, BaseEstimator):
                 done += 1
                 if progress is not None:
                     progress(done, total)
+            if best_candidate < 0:  # every loss was NaN
+                raise ValueError(
+                    f"no candidate of {len(selected) + 1} features gave a finite validation "
+                    "loss: the estimator's outputs are not finite"
+                )
             if losses and best >= losses[-1]:  # adding a feature no longer helps
                 break
             selected.append(best_candidate)

@@ -285,6 +285,26 @@ def test_hcfs_refuses_bad_k_and_validation_of_other_features():
         HCFS(MeanThreshold, k=2).fit(X, y, validation=(X[:, :5], y))
 
 
+def test_non_finite_features_or_outputs_are_refused_by_name():
+    rng = np.random.default_rng(3)
+    X, y = views(rng, 50)
+    holed = X.copy()
+    holed[[3, 7], 1] = np.nan
+    with pytest.raises(ValueError, match=r"^X: 2 of 50 samples hold a value that is not finite"):
+        HCFS(MeanThreshold, k=2).fit(holed, y)
+    with pytest.raises(ValueError, match=r"^validation X: 2 of 50 samples"):
+        HCFS(MeanThreshold, k=2).fit(X, y, validation=(holed, y))
+    with pytest.raises(ValueError, match=r"^X: 2 of 50 samples"):
+        MIFS(k=2).fit(holed, y)
+
+    class Diverged(MeanThreshold):
+        def predict_proba(self, X):
+            return np.full(len(X), np.nan)
+
+    with pytest.raises(ValueError, match=r"no candidate of 1 features gave a finite"):
+        HCFS(Diverged, k=2).fit(X, y)
+
+
 def test_balanced_log_loss_of_hand_made_outputs():
     y = [1, 1, 0, 0, 0, 0]
     output = [0.5, 0.25, 0.5, 0.5, 0.5, 0.5]
