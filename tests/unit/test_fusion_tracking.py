@@ -7,13 +7,14 @@ tracked; the joints are compared with the world's truth.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import replace
 from itertools import islice
 
 import numpy as np
 import pytest
 
-from bench.fusion import GOOD, HAND_OFF, JOINTS, fast_waves, frames_of
+from bench.fusion import GOOD, HAND_OFF, JOINTS, Frame, fast_waves, frames_of
 from common.body import feature_points, forward_kinematics
 from services.fusion.core import BodyTracker, Settings, body_message, observation_of
 from services.sensors.core import World
@@ -106,15 +107,21 @@ def test_a_track_without_its_person_is_lost_and_the_person_found_again_as_a_new_
     assert again is not None and again.person == 2 and not again.lost
 
 
+@functools.lru_cache(maxsize=1)  # the tests track one sequence under several settings
+def _frames(name: str, count: int) -> tuple[Frame, ...]:
+    """The first ``count`` frames of the activity set's sequence ``name``, rendered once."""
+    sequence = next(s for s in activity_set() if s.name == name)
+    return tuple(islice(frames_of(sequence), count))
+
+
 def _ankles_off(
     name: str, frames: int, activity: str, settings: Settings, ends: str = "ankle"
 ) -> tuple[list[float], list[tuple[int, ...]]]:
     """The worse ankle's (or other ``ends``') distance from the truth, and the refits run,
     per frame of the ``activity`` in the first ``frames`` frames of the activity set's
     sequence ``name``."""
-    sequence = next(s for s in activity_set() if s.name == name)
     tracker, off, refits = BodyTracker(settings), [], []
-    for frame in islice(frames_of(sequence), frames):
+    for frame in _frames(name, frames):
         tracker.predict(frame.observation.stamp)
         estimate = tracker.update(frame.observation)
         assert estimate is not None and not estimate.lost
