@@ -114,12 +114,12 @@ def _frames(name: str, count: int) -> tuple[Frame, ...]:
     return tuple(islice(frames_of(sequence), count))
 
 
-def _ankles_off(
+def _worse_end_off(
     name: str, frames: int, activity: str, settings: Settings, ends: str = "ankle"
 ) -> tuple[list[float], list[tuple[int, ...]]]:
-    """The worse ankle's (or other ``ends``') distance from the truth, and the refits run,
-    per frame of the ``activity`` in the first ``frames`` frames of the activity set's
-    sequence ``name``."""
+    """The worse of the two ``ends``' (ankles, wrists) distance from the truth, and the
+    refits run, per frame of the ``activity`` in the first ``frames`` frames of the
+    activity set's sequence ``name``."""
     tracker, off, refits = BodyTracker(settings), [], []
     for frame in _frames(name, frames):
         tracker.predict(frame.observation.stamp)
@@ -140,15 +140,15 @@ def test_a_sitting_persons_shins_stay_under_the_knees():
     # the fit folded them up under the seat (the ankles 40-57 cm off), onto the chair's
     # legs and its seat's edge.  With the chair's points left out (the still scene) and the
     # shins refitted from hanging, they stay under the knees.
-    seated, runs = _ankles_off("sit-m-00", 73, "sit", Settings())
+    seated, runs = _worse_end_off("sit-m-00", 73, "sit", Settings())
     assert max(seated) <= 0.1, seated
     # the estimates say what ran: seated shins are refitted, within the fit's iterations
     assert sum(bool(r) for r in runs) >= len(seated) / 2, runs
     assert all(1 <= n <= Settings().criteria.max_iterations for r in runs for n in r), runs
-    with_chair, _ = _ankles_off("sit-m-00", 73, "sit", Settings(still_frames=0))
+    with_chair, _ = _worse_end_off("sit-m-00", 73, "sit", Settings(still_frames=0))
     assert max(with_chair) > 0.3, with_chair  # the chair's points in, the shins' refit alone
     alone = Settings(still_frames=0, shin_refit_support=0.0, arm_refit_support=0.0)
-    folded, none = _ankles_off("sit-m-00", 73, "sit", alone)
+    folded, none = _worse_end_off("sit-m-00", 73, "sit", alone)
     assert max(folded) > 0.3, folded  # the fit alone
     assert not any(none), none
 
@@ -158,9 +158,9 @@ def test_chair_points_under_a_folded_shin_do_not_win_it_the_comparison():
     # the still scene had not yet counted: with each point counting up to 10 cm, the fold
     # left the points below the hips 0.1 mm nearer the body than the hanging shin did.
     # Counting up to 4 cm, the chair's points gain the fold too little.
-    seated, _ = _ankles_off("sit-f-02", 78, "sit", Settings())
+    seated, _ = _worse_end_off("sit-f-02", 78, "sit", Settings())
     assert max(seated) <= 0.1, seated
-    folded, _ = _ankles_off("sit-f-02", 78, "sit", Settings(near_cap=0.10))
+    folded, _ = _worse_end_off("sit-f-02", 78, "sit", Settings(near_cap=0.10))
     assert max(folded) > 0.3, folded
 
 
@@ -169,7 +169,7 @@ def test_hands_that_meet_in_a_clap_keep_their_own_rays():
     # right hand's ray: given the best pair first, it took that ray and the swap held (both
     # wrists 20-45 cm off to the end of the clap).  The least total cost keeps each ray on
     # its own hand.
-    clapping, _ = _ankles_off("clap-f-03", 80, "clap", Settings(), ends="wrist")
+    clapping, _ = _worse_end_off("clap-f-03", 80, "clap", Settings(), ends="wrist")
     assert max(clapping) <= 0.15, clapping
 
 
@@ -178,9 +178,9 @@ def test_a_balancing_persons_lifted_shin_stays_where_the_fit_put_it():
     # it: of the fit, the shin hanging and its refit, the fit leaves the cloud nearest the
     # body.  Without the still scene the fit is no candidate (the chair would win it) and
     # the shin was left hanging, the foot 20-26 cm off.
-    kept, _ = _ankles_off("balance-m-00", 89, "balance", Settings())
+    kept, _ = _worse_end_off("balance-m-00", 89, "balance", Settings())
     assert np.percentile(kept, 95) <= 0.05, kept
-    hung, _ = _ankles_off("balance-m-00", 89, "balance", Settings(still_frames=0))
+    hung, _ = _worse_end_off("balance-m-00", 89, "balance", Settings(still_frames=0))
     assert np.median(hung) >= 0.15, hung
 
 
