@@ -9,7 +9,8 @@ torso loses its support, or whose fit leaves a large residual, for several frame
 row is lost, and the next frame looks for a person afresh.  Points that stay away from
 the body (a chair beside the legs: :mod:`services.fusion.scene`) are left out of the fit.
 A shin that shows few points (a sitting person's) hangs plumb below its knee unless the
-fit or a fit from there finds it better; an arm that lost its points (a walker's) is
+fit or a fit from there finds it better (or, for a standing person's hidden shin, one
+folded back, as in a kick's back-swing); an arm that lost its points (a walker's) is
 fitted again from hanging.  Each estimate carries the plausibility checker's verdict.
 
 :func:`observation_of` turns the documents (PointCloud, Face, Hand and their
@@ -106,6 +107,23 @@ class Settings:
         thigh move, the rest of the body is held); of the fit, the hanging shin and the
         refit, the one that leaves the cloud around the legs nearest the body is kept (the
         fit only with the still scene on).
+    shin_folds : tuple of float
+        Knee flexions (degrees) a standing person's hidden shin is also tried at, each
+        as it is and refitted from there: a kick's back-swing hides the foot behind the
+        thigh, folded back beyond what hanging or the fit's step reaches.  A shin is
+        hidden when it matched fewer points than ``shin_fold_support``; a person stands
+        while the hips are above ``standing`` of the legs' length.  Offered to half-seen
+        shins too (under 60 points), folds took the chair's points behind a person about
+        to sit down, and shins of a clapper whose legs were poorly tracked anyway.
+    shin_fold_support : float
+        See ``shin_folds``.
+    standing : float
+        See ``shin_folds``.
+    seen_through : float
+        What a candidate for a hidden shin pays (metres) in that comparison for each share
+        of its axis the sensor saw through (a point measured beyond it on its line of
+        sight, :class:`SightLines`): where the thigh hides the shin, that is what tells; a
+        half-seen shin's own points judge better (a sitting-down shin's fit lost to it).
     near_cap : float
         How far off (metres) a point counts at most in that comparison and in the arms'
         (below, whose reach it also widens): a point of the wall or the chair counts as
@@ -141,6 +159,10 @@ class Settings:
     unseen: float = 0.3
     hang: float = 0.3
     shin_refit_support: float = 130.0
+    shin_folds: tuple[float, ...] = (60.0, 110.0)
+    shin_fold_support: float = 20.0
+    standing: float = 0.8
+    seen_through: float = 0.04
     near_cap: float = 0.04
     arm_refit_support: float = 1.0
     still_frames: int = 3
@@ -169,6 +191,50 @@ class Observation:
     points: Array
     viewpoint: Array
     features: tuple[Feature, ...] = ()
+
+
+class SightLines:
+    """What the depth sensor saw through: the line of sight to each measured point is
+    empty up to the point, so a spot with a point measured beyond it is not solid.
+
+    Parameters
+    ----------
+    points : ndarray (n, 3)
+        The frame's points, all of them (the floor's and the wall's behind a limb are the
+        ones that tell).
+    viewpoint : ndarray (3,)
+        The sensor's position.
+    width : float
+        How near (radians) a point's sight line passes a spot to count for it: 0.5°, a
+        pixel and a half of the simulated sensor.
+    beyond : float
+        How far (metres) beyond a spot a point must be: more than a limb's thickness, so
+        that the limb's own far side does not count.
+    """
+
+    def __init__(
+        self,
+        points: Array,
+        viewpoint: Array,
+        width: float = np.radians(0.5),
+        beyond: float = 0.08,
+    ) -> None:
+        self.viewpoint = np.asarray(viewpoint, dtype=float)
+        rays = np.asarray(points, dtype=float).reshape(-1, 3) - self.viewpoint
+        self.ranges_ = np.linalg.norm(rays, axis=1)
+        self.directions_ = rays / np.maximum(self.ranges_, 1e-9)[:, None]
+        self.min_cos = float(np.cos(width))
+        self.beyond = beyond
+
+    def share_seen_through(self, spots: Array) -> float:
+        """Share of ``spots`` (m, 3) with a point measured beyond them on their sight line."""
+        rays = np.asarray(spots, dtype=float).reshape(-1, 3) - self.viewpoint
+        ranges = np.linalg.norm(rays, axis=1)
+        if not len(ranges) or not len(self.ranges_):
+            return 0.0
+        near = self.directions_ @ (rays / np.maximum(ranges, 1e-9)[:, None]).T > self.min_cos
+        behind = self.ranges_[:, None] > ranges[None, :] + self.beyond
+        return float(np.mean(np.any(near & behind, axis=0)))
 
 
 @dataclass(frozen=True)
@@ -288,7 +354,10 @@ class BodyTracker:
             rays=self._rays(model, observation.features),
             point_weight=s.weights.points,
         )
-        result, refits = self._refit_hidden_limbs(model, cues, criteria, fit(model, cues, criteria))
+        sight = SightLines(observation.points, observation.viewpoint)
+        result, refits = self._refit_hidden_limbs(
+            model, cues, criteria, fit(model, cues, criteria), sight
+        )
         model.poses.update(result.poses)
         model.settle_twists()
         confidence = self._confidence(model, result.weight, observation.viewpoint)
@@ -325,7 +394,12 @@ class BodyTracker:
         return estimate
 
     def _refit_hidden_limbs(
-        self, model: ArticulatedModel, cues: Cues, criteria: Criteria, result: Fit
+        self,
+        model: ArticulatedModel,
+        cues: Cues,
+        criteria: Criteria,
+        result: Fit,
+        sight: SightLines,
     ) -> tuple[Fit, tuple[int, ...]]:
         """``result`` with each poorly seen limb fitted again from hanging plumb, that limb
         alone moving and the rest of the body held; and the iterations of each refit.
@@ -341,7 +415,12 @@ class BodyTracker:
         fit put it.  The fit is a candidate only while the still scene is left out of the
         points: a shin folded under the seat covers the chair's points (and the thigh's)
         better than the true one does (tried: the sitting knees stayed folded), and a
-        shin's own support cannot tell either.
+        shin's own support cannot tell either.  A standing person's shin is also tried
+        folded back (``shin_folds``): in a kick's back-swing the thigh hides the shin, so
+        few points judge the candidates, and the sensor's sight lines are added to the
+        comparison: a candidate shin in front of points measured behind it is not there.
+        The folds are offered only while the person stands: a shin folded under the seat
+        is what the rule was made to refuse.
 
         Arms: a lower arm that matched no point has lost them.  A walker's arm that the
         prediction carried past the turn of its swing lay beyond ``max_distance`` of its
@@ -354,25 +433,48 @@ class BodyTracker:
         best, refits = result, []
         points = cues.points
         # the refits hold the torso: the points below the hips are those of the first fit
-        legs = points[points[:, 2] < result.poses["torso"][2, 3] + 0.1]
+        hips = result.poses["torso"][2, 3]
+        legs = points[points[:, 2] < hips + 0.1]
         for shin in ("lower_leg_left", "lower_leg_right"):
             if shin not in model.parts or best.support.get(shin, 0.0) >= s.shin_refit_support:
                 continue
             if not len(legs):
                 break
             thigh = shin.replace("lower", "upper")
-            hanging, refit = self._from_hanging(model, cues, criteria, best, {shin}, {thigh, shin})
-            refits.append(refit.iterations)
-            candidates = [_with_parts_of(best, refit, {thigh, shin}), hanging]
+            limb = {thigh, shin}
+            length = model.parts[thigh].length + model.parts[shin].length
+            hanging = _posed(model, best)
+            hanging.hang_unseen({shin}, 1.0)
+            starts = [hanging]
+            standing = hips > s.standing * length
+            hidden = best.support.get(shin, 0.0) < s.shin_fold_support
+            for flexion in s.shin_folds if standing and hidden else ():
+                folded = _posed(model, best)
+                folded.bend(shin, np.radians(flexion))
+                starts.append(folded)
+            candidates = []
+            for start in starts:
+                refit = self._refit(start, cues, criteria, limb)
+                refits.append(refit.iterations)
+                candidates += [_with_parts_of(best, refit, limb), _as_fit(best, start)]
             if self._scene is not None:  # the chair's points are out
                 candidates.append(best)
-            best = min(candidates, key=lambda c: self._off_body(model, c, legs))
+            through = s.seen_through if hidden else 0.0  # a half-seen shin's points judge
+            best = min(
+                candidates,
+                key=lambda c: (
+                    self._off_body(model, c, legs)
+                    + through * sight.share_seen_through(_axis(model, c.poses, shin))
+                ),
+            )
         for forearm in ("lower_arm_left", "lower_arm_right"):
             if forearm not in model.parts or best.support.get(forearm, 0.0) >= s.arm_refit_support:
                 continue
             upper = forearm.replace("lower", "upper")
             arm = {upper, forearm}
-            _, refit = self._from_hanging(model, cues, criteria, best, arm, arm)
+            start = _posed(model, best)
+            start.hang_unseen(arm, 1.0)
+            refit = self._refit(start, cues, criteria, arm)
             refits.append(refit.iterations)
             shoulder = best.poses[upper][:3, 3]  # a limb runs along its z axis from its joint
             reach = model.parts[upper].length + model.parts[forearm].length + s.near_cap
@@ -383,24 +485,13 @@ class BodyTracker:
                 best = _with_parts_of(best, refit, arm)
         return best, tuple(refits)
 
-    def _from_hanging(
-        self,
-        model: ArticulatedModel,
-        cues: Cues,
-        criteria: Criteria,
-        best: Fit,
-        hang: set[str],
-        moving: set[str],
-    ) -> tuple[Fit, Fit]:
-        """``best`` with the parts ``hang`` hanging plumb, and the fit from there of the
-        parts ``moving`` alone: a refit of the whole body would move the other limbs too,
-        by points that cannot judge them."""
-        still: dict[str, Granularity] = {n: "off" for n in model.parts if n not in moving}
+    @staticmethod
+    def _refit(start: ArticulatedModel, cues: Cues, criteria: Criteria, moving: set[str]) -> Fit:
+        """The fit from ``start`` of the parts ``moving`` alone: a refit of the whole body
+        would move the other limbs too, by points that cannot judge them."""
+        still: dict[str, Granularity] = {n: "off" for n in start.parts if n not in moving}
         only = dataclasses.replace(criteria, granularity={**criteria.granularity, **still})
-        hung = model.copy()
-        hung.poses.update({name: pose.copy() for name, pose in best.poses.items()})
-        hung.hang_unseen(hang, 1.0)
-        return dataclasses.replace(best, poses=dict(hung.poses)), fit(hung, cues, only)
+        return fit(start, cues, only)
 
     def _count_still(self, model: ArticulatedModel, points: Array) -> None:
         """Count the frame's points, those left out included, into the still scene."""
@@ -451,11 +542,19 @@ class BodyTracker:
         def across(point: Array) -> float:  # signed distance from the midplane
             return float((point - torso[:3, 3]) @ torso[:3, 0])
 
+        # each arm's hand in the world, and the side of the midplane its shoulder is on
+        arm_ends = {
+            part: (
+                _world(model, part, hand_at[part]),
+                np.sign(across(_world(model, part.replace("lower", "upper"), np.zeros(3)))),
+            )
+            for part in hand_at
+        }
+
         def cost(feature: Feature, part: str) -> float:
-            hand = _world(model, part, hand_at[part])
-            shoulder = _world(model, part.replace("lower", "upper"), np.zeros(3))
+            hand, side = arm_ends[part]
             seen = closest_on_ray(feature.origin, feature.direction, hand)
-            wrong_side = max(-np.sign(across(shoulder)) * across(seen), 0.0)
+            wrong_side = max(-side * across(seen), 0.0)
             return float(np.linalg.norm(seen - hand)) + 2 * wrong_side
 
         hands = [f for f in features if f.kind == "hand"]
@@ -567,6 +666,25 @@ def _extrapolate(before: Matrix, now: Matrix, share: float) -> Matrix:
 
 
 # -- documents ----------------------------------------------------------------------------
+
+
+def _posed(model: ArticulatedModel, best: Fit) -> ArticulatedModel:
+    """A copy of ``model`` in ``best``'s poses (a start to change and refit from)."""
+    posed = model.copy()
+    posed.poses.update({name: pose.copy() for name, pose in best.poses.items()})
+    return posed
+
+
+def _as_fit(best: Fit, start: ArticulatedModel) -> Fit:
+    """``best`` with ``start``'s poses (a start taken as it is)."""
+    return dataclasses.replace(best, poses=dict(start.poses))
+
+
+def _axis(model: ArticulatedModel, poses: Mapping[str, Matrix], part: str, n: int = 8) -> Array:
+    """``n`` points evenly along ``part``'s axis (a part runs along its z axis from its joint)."""
+    pose = poses[part]
+    steps = (np.arange(n) + 0.5) / n * model.parts[part].length
+    return pose[:3, 3] + steps[:, None] * pose[:3, 2]
 
 
 def _with_parts_of(best: Fit, refit: Fit, parts: set[str]) -> Fit:

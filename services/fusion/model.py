@@ -118,11 +118,7 @@ class ArticulatedModel:
 
     def posture(self) -> Posture:
         """Torso pose and joint angles of the human parts (the parts' relative rotations)."""
-        angles = {}
-        for link in self.human_links():
-            relative = self.poses[link.parent][:3, :3].T @ self.poses[link.child][:3, :3]
-            assert link.spec is not None
-            angles[link.name] = joint_angles(link.spec, relative)
+        angles = {link.name: self._angles(link) for link in self.human_links()}
         return Posture(self.poses["torso"].copy(), angles)
 
     def settle_twists(self, min_bend: float = np.radians(15.0)) -> None:
@@ -187,16 +183,32 @@ class ArticulatedModel:
             if link.kind != "hinge":
                 continue
             assert link.spec is not None
-            parent = self.poses[link.parent][:3, :3]
-            child = self.poses[link.child]
-            angles = joint_angles(link.spec, parent.T @ child[:3, :3])
+            flexion = self._angles(link)[0]
             low, high = link.spec.limits[0]
-            if low <= angles[0] <= high:
+            if low <= flexion <= high:
                 continue
-            angles[0] = np.clip(angles[0], low, high)
-            child[:3, :3] = parent @ joint_rotation(link.spec, angles)
+            self.bend(link.child, float(np.clip(flexion, low, high)))
             moved.append(link.name)
         return moved
+
+    def bend(self, child: str, flexion: float) -> None:
+        """Turn ``child`` about the hinge above it to ``flexion`` (radians), its other
+        angles kept (a part's frame starts at its joint, so the joint stays where it is)."""
+        hinges = (link for link in self.human_links() if link.kind == "hinge")
+        link = next((link for link in hinges if link.child == child), None)
+        if link is None or link.spec is None:
+            raise ValueError(f"{child} hangs from no hinge")
+        angles = self._angles(link)
+        angles[0] = flexion
+        self.poses[child][:3, :3] = self.poses[link.parent][:3, :3] @ joint_rotation(
+            link.spec, angles
+        )
+
+    def _angles(self, link: Link) -> Points:
+        """(flexion, abduction, twist) of a human link, radians."""
+        assert link.spec is not None
+        relative = self.poses[link.parent][:3, :3].T @ self.poses[link.child][:3, :3]
+        return joint_angles(link.spec, relative)
 
     def hang_unseen(self, unseen: set[str], share: float) -> list[str]:
         """Turn the limbs nothing measures ``share`` of the way to hanging plumb from

@@ -262,6 +262,23 @@ def test_a_knee_bent_the_wrong_way_is_brought_back_to_straight_and_a_bent_one_is
     np.testing.assert_allclose(model.posture().angles["knee_left"][0], np.radians(60), atol=1e-9)
 
 
+def test_bend_sets_a_hinges_flexion_about_its_joint_and_refuses_a_part_without_one():
+    model = human_model(SHAPE, standing(angles={"knee_right": (20, 0, 0)}))
+    knee = at(model.poses["lower_leg_right"], (0, 0, 0))
+    thigh = model.poses["upper_leg_right"].copy()
+    model.bend("lower_leg_right", np.radians(110))
+    np.testing.assert_allclose(model.posture().angles["knee_right"][0], np.radians(110))
+    np.testing.assert_allclose(at(model.poses["lower_leg_right"], (0, 0, 0)), knee)
+    np.testing.assert_array_equal(model.poses["upper_leg_right"], thigh)
+    # folded back: a standing person's foot at 110° is behind the knee and above it
+    foot = at(model.poses["lower_leg_right"], (0, 0, SHAPE.parts["lower_leg_right"].length))
+    forward = model.poses["torso"][:3, 1]
+    assert (foot - knee) @ forward < 0 and foot[2] > knee[2]
+    for part in ("upper_arm_right", "torso"):  # below a universal joint; below none
+        with pytest.raises(ValueError, match=f"{part} hangs from no hinge"):
+            model.bend(part, 0.3)
+
+
 def test_a_straight_arm_twisted_about_itself_is_untwisted_and_a_bent_one_meets_its_elbow():
     model = human_model(SHAPE, standing(angles={"shoulder_left": (20, 10, 0)}))
     ends = {p: at(model.poses[p], (0, 0, model.parts[p].length)) for p in model.parts}

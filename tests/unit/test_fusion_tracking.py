@@ -16,7 +16,13 @@ import pytest
 
 from bench.fusion import GOOD, HAND_OFF, JOINTS, Frame, fast_waves, frames_of
 from common.body import feature_points, forward_kinematics
-from services.fusion.core import BodyTracker, Settings, body_message, observation_of
+from services.fusion.core import (
+    BodyTracker,
+    Settings,
+    SightLines,
+    body_message,
+    observation_of,
+)
 from services.sensors.core import World
 from services.sensors.datasets import activity_set, fusion_set
 from services.sensors.scenario import parse_scenario
@@ -171,6 +177,33 @@ def test_hands_that_meet_in_a_clap_keep_their_own_rays():
     # its own hand.
     clapping, _ = _worse_end_off("clap-f-03", 80, "clap", Settings(), ends="wrist")
     assert max(clapping) <= 0.15, clapping
+
+
+def test_sight_lines_refute_a_spot_only_where_a_point_was_measured_behind_it():
+    # the sensor at the origin looks along +x at a wall 3 m away (a 1 cm grid) of which
+    # something near it hides the half with y > 0: the wall's points there are not measured
+    ys, zs = np.meshgrid(np.arange(-0.6, 0.0, 0.01), np.arange(-0.5, 0.5, 0.01))
+    wall = np.column_stack([np.full(ys.size, 3.0), ys.ravel(), zs.ravel()])
+    sight = SightLines(wall, np.zeros(3))
+    assert sight.share_seen_through(np.array([[2.0, -0.2, 0.0]])) == 1.0  # the wall behind
+    assert sight.share_seen_through(np.array([[2.0, 0.2, 0.0]])) == 0.0  # hidden behind
+    assert sight.share_seen_through(np.array([[2.95, -0.2, 0.0]])) == 0.0  # the wall's own
+    assert sight.share_seen_through(np.array([[2.0, -0.2, 1.0]])) == 0.0  # above the wall
+    spots = np.array([[2.0, y, 0.0] for y in (-0.3, -0.1, 0.1, 0.3)])
+    assert sight.share_seen_through(spots) == 0.5
+    assert SightLines(np.empty((0, 3)), np.zeros(3)).share_seen_through(spots) == 0.0
+
+
+def test_a_kicks_back_swing_hidden_behind_the_thigh_is_found_folded():
+    # The kick begins with a back-swing: the foot rises behind the knee where the thigh
+    # and the other leg hide the shin (its support 3-9 points).  Hanging, its refit and
+    # the fit none of them is a shin folded back, and the foot lay 34-51 cm off until the
+    # forward kick showed it again.  Tried folded at 60 and 110 deg of knee flexion too,
+    # and judged by what the sensor saw through as well as by the points, it is found.
+    kicking, _ = _worse_end_off("kick-m-04", 64, "kick", Settings())
+    assert max(kicking) <= 0.25 and sum(o > 0.15 for o in kicking) <= 2, kicking
+    unfolded, _ = _worse_end_off("kick-m-04", 64, "kick", Settings(shin_folds=()))
+    assert sum(o > 0.3 for o in unfolded) >= 4, unfolded
 
 
 def test_a_balancing_persons_lifted_shin_stays_where_the_fit_put_it():
