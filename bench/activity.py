@@ -177,20 +177,42 @@ def _track_sequence(sequence: Sequence) -> dict[str, np.ndarray]:
     }  # fmt: skip
 
 
-def _table_iii_tracked(truth: list[Labelled]) -> str:
+def _table_iii_tracked(truth: list[Labelled], truth_results: list[Result]) -> str:
     chosen = [s for s in activity_set() if s.labels["activity"] in TABLE_I]
     with ProcessPoolExecutor(JOBS) as pool:
         tracked = list(pool.map(_tracked, chosen))
     sequences = [labelled for labelled, _, _ in tracked]
     active = sum(int(s.active.sum()) for s in sequences)
     untracked = sum(n for _, n, _ in tracked)
-    text, _ = _table_iii(
+    text, results = _table_iii(
         sequences,
         f" from the fusion tracker's body ({100 * active / (active + untracked):.1f} % of the "
         "activity frames tracked; the rest left out)",
     )
     whole = [labelled for labelled, _, whole in tracked if whole]
-    return text + "\n" + _tracking_errors(truth, whole, len(tracked) - len(whole))
+    return "\n".join([
+        text, _by_activity(truth_results, results),
+        *_tracking_errors(truth, whole, len(tracked) - len(whole)),
+    ])  # fmt: skip
+
+
+def _by_activity(truth: list[Result], tracked: list[Result]) -> str:
+    """Where the tracked body costs recognition: each activity's correct share, from the
+    truth's features beside the tracked ones', method by method."""
+    pairs = [
+        (mine.method.label, real.correct_by_activity_percent(), mine.correct_by_activity_percent())
+        for real, mine in zip(truth, tracked, strict=True)
+    ]
+    rows = [
+        [activity, *(f"{real[i]:.1f} / {mine[i]:.1f}" for _, real, mine in pairs)]
+        for i, activity in enumerate(TABLE_I)
+    ]
+    return table(
+        "Per activity: % of its test frames correct over five runs, from the ground-truth "
+        "body / from the fusion tracker's (ours)",
+        ["Activity", *(label for label, _, _ in pairs)],
+        rows,
+    )
 
 
 def _columns(*names: str) -> list[int]:
@@ -212,14 +234,21 @@ _ENDS = {
 _FAR_OFF = np.radians(30.0)
 
 
-def _tracking_errors(truth: list[Labelled], tracked: list[Labelled], left_out: int = 0) -> str:
-    """Where the tracked features part from the truth's, over the activity frames.
+#: How many of the sequences tracked worst are shown.
+WORST = 10
+
+
+def _tracking_errors(
+    truth: list[Labelled], tracked: list[Labelled], left_out: int = 0
+) -> tuple[str, str]:
+    """Where the tracked features part from the truth's, over the activity frames: per
+    activity, and the sequences tracked worst.
 
     ``tracked`` are sequences tracked from their first frame without a loss, so that
     frame k of the tracked features is frame k of the truth's (``left_out`` others were
     not); one whose labels still differ from the truth's is left out too."""
     by_name = {s.name: s for s in truth}
-    pairs: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    errors: dict[str, list[tuple[str, np.ndarray]]] = {}
     for mine in tracked:
         real = by_name.get(mine.name)
         n = len(mine.labels)
@@ -227,30 +256,22 @@ def _tracking_errors(truth: list[Labelled], tracked: list[Labelled], left_out: i
             left_out += 1
             continue
         active = mine.active
-        pairs.setdefault(mine.activity, []).append(
-            (mine.features[active], real.features[:n][active])
-        )
+        error = mine.features[active] - real.features[:n][active]
+        errors.setdefault(mine.activity, []).append((mine.name, error))
     rows = []
-    for activity in sorted(pairs):
-        fit = np.concatenate([f for f, _ in pairs[activity]])
-        real = np.concatenate([r for _, r in pairs[activity]])
-        error = fit - real
+    for activity in sorted(errors):
+        error = np.concatenate([e for _, e in errors[activity]])
         flexions = [np.degrees(np.sqrt(np.mean(error[:, columns] ** 2)))
                     for columns in _LIMB_FLEXIONS.values()]  # fmt: skip
-        ends = []
-        for columns in _ENDS.values():
-            distance = np.linalg.norm(error[:, columns].reshape(len(error), -1, 3), axis=2)
-            ends.append(100 * np.sqrt(np.mean(distance**2)))
-        limbs = _LIMB_FLEXIONS["knees"] + _LIMB_FLEXIONS["elbows"]
-        far = 100 * np.mean(np.abs(error[:, limbs]).max(axis=1) > _FAR_OFF)
-        rows.append([activity, str(len(fit)), *(f"{v:.0f}" for v in flexions),
-                     *(f"{v:.1f}" for v in ends), f"{far:.0f}"])  # fmt: skip
+        ends = [f"{v:.1f}" for v in _ends_off(error)]
+        rows.append([activity, str(len(error)), *(f"{v:.0f}" for v in flexions), *ends,
+                     f"{_far_off(error):.0f}"])  # fmt: skip
     note = (
         f"; sequences left out (a loss, or labels unlike the truth's): {left_out}"
         if left_out
         else ""
     )
-    return table(
+    per_activity = table(
         "Tracking against the truth, per activity: RMS error of the joints' flexion (degrees) "
         "and of the hands' and feet's positions (cm) over the activity frames, and the share "
         f"of frames with a knee or an elbow more than 30° off (ours){note}",
@@ -258,6 +279,34 @@ def _tracking_errors(truth: list[Labelled], tracked: list[Labelled], left_out: i
          *(f"{k.capitalize()}, cm" for k in _ENDS), "Limb 30° off, %"],
         rows,
     )  # fmt: skip
+    sequences = [(name, error) for pairs in errors.values() for name, error in pairs]
+    worst = sorted(sequences, key=lambda pair: -max(_ends_off(pair[1])))[:WORST]
+    worst_rows = [
+        [name, str(len(error)), *(f"{v:.1f}" for v in _ends_off(error)), f"{_far_off(error):.0f}"]
+        for name, error in worst
+    ]
+    return per_activity, table(
+        f"The {WORST} sequences tracked worst: RMS error of the hands' and feet's positions "
+        "(cm) over the activity frames, and the share of frames with a knee or an elbow "
+        "more than 30° off (ours)",
+        ["Sequence", "Frames", *(f"{k.capitalize()}, cm" for k in _ENDS), "Limb 30° off, %"],
+        worst_rows,
+    )
+
+
+def _ends_off(error: np.ndarray) -> list[float]:
+    """RMS distance (cm) of the hands and of the feet from the truth, of feature errors."""
+    out = []
+    for columns in _ENDS.values():
+        distance = np.linalg.norm(error[:, columns].reshape(len(error), -1, 3), axis=2)
+        out.append(100 * float(np.sqrt(np.mean(distance**2))))
+    return out
+
+
+def _far_off(error: np.ndarray) -> float:
+    """Share (%) of frames with a knee or an elbow more than 30° off, of feature errors."""
+    limbs = _LIMB_FLEXIONS["knees"] + _LIMB_FLEXIONS["elbows"]
+    return 100 * float(np.mean(np.abs(error[:, limbs]).max(axis=1) > _FAR_OFF))
 
 
 def _selected(results: list[Result]) -> str:
@@ -394,7 +443,7 @@ def run() -> str:
     sequences = load_set(DATA)
     out = ["## Activity recognition (issue 6)\n", __doc__.split("\n\n")[1] + "\n"]
     text, results = _table_iii(sequences, "")
-    out += [text, _selected(results), _costs(results), _table_iii_tracked(sequences),
+    out += [text, _selected(results), _costs(results), _table_iii_tracked(sequences, results),
             _learning(sequences), _beta(sequences)]  # fmt: skip
     return "\n".join(out)
 

@@ -268,7 +268,9 @@ class Scores:
     """How the frames of a test were rated (seed lines 6905–6925), as shares of them.
 
     ``false_alarms`` is ours: the share of the idle frames on which a network fired
-    (None when the test had none).
+    (None when the test had none); so is ``correct_by_activity``: for each column of the
+    outputs (the recogniser's activities, in order), the share of that activity's frames
+    rated correct (NaN for one the test has no frame of).
     """
 
     correct: float
@@ -277,6 +279,7 @@ class Scores:
     missed: float
     frames: int
     false_alarms: float | None = None
+    correct_by_activity: tuple[float, ...] = ()
 
     def as_percent(self) -> tuple[float, float, float, float]:
         return tuple(100 * v for v in (self.correct, self.ambiguous, self.incorrect, self.missed))  # type: ignore[return-value]
@@ -314,7 +317,12 @@ def score(outputs: ArrayLike, truth: ArrayLike, threshold: float = THRESHOLD) ->
     correct, ambiguous, incorrect, missed = (
         float(np.sum(rating == r)) / n for r in ("correct", "ambiguous", "incorrect", "missed")
     )
-    return Scores(correct, ambiguous, incorrect, missed, frames=len(rating))
+    truth = np.asarray(truth, dtype=int)
+    by_activity = tuple(
+        float(np.mean(rating[truth == j] == "correct")) if np.any(truth == j) else float("nan")
+        for j in range(np.shape(outputs)[1])
+    )
+    return Scores(correct, ambiguous, incorrect, missed, len(rating), None, by_activity)
 
 
 # -- online --------------------------------------------------------------------------

@@ -221,6 +221,14 @@ class Result:
         table = np.array([s.as_percent() for s in self.scores])
         return tuple(float(v) for v in table.mean(axis=0))  # type: ignore[return-value]
 
+    def correct_by_activity_percent(self) -> tuple[float, ...]:
+        """Per activity (the recogniser's order), the share of its test frames rated
+        correct, %, averaged over the runs that tested it."""
+        table = np.array([s.correct_by_activity for s in self.scores], dtype=float)
+        runs = np.sum(~np.isnan(table), axis=0)  # NaN where no run tested the activity
+        means = np.where(runs > 0, np.nansum(table, axis=0) / np.maximum(runs, 1), np.nan)
+        return tuple(float(v) for v in 100 * means)
+
     def false_alarms_percent(self) -> float | None:
         """Idle frames on which a network fired, %, averaged over the runs (None without
         idle frames)."""

@@ -44,7 +44,8 @@ def test_errors_per_activity_are_the_rms_of_the_differences_worked_out_by_hand()
     # truth's (its frames shifted by one): it is left out
     wave = truth[2]
     shifted = dataclasses.replace(wave, labels=np.roll(wave.labels, 1))
-    table = rows(_tracking_errors(truth, [tracked_sit, clap, shifted], left_out=2))
+    per_activity, worst = _tracking_errors(truth, [tracked_sit, clap, shifted], left_out=2)
+    table = rows(per_activity)
     assert set(table) == {"sit", "clap"}
     frames, knees, hips, elbows, shoulders, hands, feet, far = table["sit"]
     assert frames == "20"  # the activity frames of the 21 tracked
@@ -55,12 +56,17 @@ def test_errors_per_activity_are_the_rms_of_the_differences_worked_out_by_hand()
     assert hands == f"{100 * np.sqrt(0.03**2 / 2):.1f}" == "2.1"
     assert far == f"{100 * 9 / 20:.0f}"
     assert table["clap"][1:] == ["0", "0", "0", "0", "0.0", "0.0", "0"]  # tracked exactly
+    # the sequences, worst first: the sit's hand is off, the clap is exact
+    assert list(rows(worst).items()) == [
+        ("sit-f-00", ["20", hands, feet, far]),
+        ("clap-f-00", ["10", "0.0", "0.0", "0"]),
+    ]
 
 
 def test_the_title_says_how_many_sequences_were_left_out():
     truth = [sequence("sit-f-00", "sit", 8, seed=0)]
-    assert "left out" not in _tracking_errors(truth, truth).splitlines()[0]
-    title = _tracking_errors(truth, [], left_out=3).splitlines()[0]
+    assert "left out" not in _tracking_errors(truth, truth)[0].splitlines()[0]
+    title = _tracking_errors(truth, [], left_out=3)[0].splitlines()[0]
     assert title.endswith(": 3")
 
 

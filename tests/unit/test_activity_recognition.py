@@ -70,11 +70,13 @@ def test_score_gives_the_shares_of_the_four_ratings():
     )
     assert scores.correct + scores.ambiguous + scores.incorrect + scores.missed == pytest.approx(1)
     assert scores.as_percent() == pytest.approx((50.0, 12.5, 12.5, 25.0))
+    assert scores.correct_by_activity == pytest.approx((3 / 6, 1 / 2))  # of 6 and 2 frames
     # another threshold: at 0.85 only the 0.9s fire
     strict = score(outputs, truth, threshold=0.85)
     assert (strict.correct, strict.ambiguous, strict.incorrect, strict.missed) == pytest.approx(
         (2 / 8, 0, 1 / 8, 5 / 8)
     )
+    assert strict.correct_by_activity == pytest.approx((2 / 6, 0.0))
 
 
 def test_shares_sum_to_one_on_random_outputs():
@@ -92,6 +94,7 @@ def test_no_frames_score_nothing():
     scores = score(np.zeros((0, 3)), np.zeros(0, dtype=int))
     assert scores.frames == 0
     assert (scores.correct, scores.ambiguous, scores.incorrect, scores.missed) == (0, 0, 0, 0)
+    assert len(scores.correct_by_activity) == 3 and np.isnan(scores.correct_by_activity).all()
 
 
 def test_bad_shapes_are_refused():

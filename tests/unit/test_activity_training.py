@@ -92,6 +92,13 @@ def test_the_primitive_set_misses_what_only_later_features_tell():
     assert mifs[0] > 93 and 85 < everything[0] < mifs[0]
     # wave and clap are told by features 61 and 112, outside the primitive 45
     assert primitive[0] < 60
+    by_activity = dict(zip(ACTIVITIES, results[0].correct_by_activity_percent(), strict=True))
+    assert by_activity["wave"] < 60 and by_activity["clap"] < 60, by_activity
+    # the activities weigh alike (as many test frames each): their mean is the whole's
+    for result in results:
+        assert np.mean(result.correct_by_activity_percent()) == pytest.approx(
+            result.mean_percent()[0]
+        )
     for result in results:
         assert len(result.scores) == 2 and len(result.seconds) == 2
         assert all(s.frames == 3 * 6 * 20 for s in result.scores)  # the 6 test sequences
