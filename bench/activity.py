@@ -8,7 +8,9 @@ ambiguous / incorrect / missed by the 0.7 firing rule.  Beside it, ours: how oft
 network fires on the idle frames around each performance (false alarms), trained as
 the seed (activity frames alone) and as the service's model is (the idle frames too);
 and the same table when the body comes from the pipeline, each sequence rendered as
-time-of-flight clouds and camera cues and tracked by the fusion service's tracker.
+time-of-flight clouds and camera cues and tracked by the fusion service's tracker, with
+each activity's correct share beside the truth's and where the tracked body parts from
+the truth (per activity, and the sequences tracked worst).
 The plots go to ``bench/activity-learning.png`` and ``bench/activity-beta.png``.
 """
 
