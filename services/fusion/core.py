@@ -109,15 +109,20 @@ class Settings:
         fit only with the still scene on).
     shin_folds : tuple of float
         Knee flexions (degrees) a standing person's hidden shin is also tried at, each
-        as it is and refitted from there: a kick's back-swing hides the foot behind the
-        thigh, folded back beyond what hanging or the fit's step reaches.  A shin is
-        hidden when it matched fewer points than ``shin_fold_support``; a person stands
-        while the hips are above ``standing`` of the legs' length.  Offered to half-seen
+        as it is and refitted from there, when the sensor saw through at least
+        ``hang_refuted`` of the shin's axis hanging: a kick's back-swing hides the foot
+        behind the thigh, folded back beyond what hanging or the fit's step reaches.  A
+        shin is hidden when it matched fewer points than ``shin_fold_support``; a person
+        stands while the hips are above ``standing`` of the legs' length.  A walker near
+        the sensor has the feet below its view: nothing refutes hanging there, and folds
+        offered all the same took the shin up behind the knee for ten frames.  Offered to half-seen
         shins too (under 60 points), folds took the chair's points behind a person about
         to sit down, and shins of a clapper whose legs were poorly tracked anyway.
     shin_fold_support : float
         See ``shin_folds``.
     standing : float
+        See ``shin_folds``.
+    hang_refuted : float
         See ``shin_folds``.
     seen_through : float
         What a candidate for a hidden shin pays (metres) in that comparison for each share
@@ -162,6 +167,7 @@ class Settings:
     shin_folds: tuple[float, ...] = (60.0, 110.0)
     shin_fold_support: float = 20.0
     standing: float = 0.8
+    hang_refuted: float = 0.5
     seen_through: float = 0.04
     near_cap: float = 0.04
     arm_refit_support: float = 1.0
@@ -448,7 +454,10 @@ class BodyTracker:
             starts = [hanging]
             standing = hips > s.standing * length
             hidden = best.support.get(shin, 0.0) < s.shin_fold_support
-            for flexion in s.shin_folds if standing and hidden else ():
+            # the sensor saw through where the shin would hang, so it is elsewhere; a
+            # shin below the sensor's view leaves no sight line there, and hangs
+            away = sight.share_seen_through(_axis(model, hanging.poses, shin)) >= s.hang_refuted
+            for flexion in s.shin_folds if standing and hidden and away else ():
                 folded = _posed(model, best)
                 folded.bend(shin, np.radians(flexion))
                 starts.append(folded)
