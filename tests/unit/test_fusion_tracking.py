@@ -121,17 +121,19 @@ def _frames(name: str, count: int) -> tuple[Frame, ...]:
 
 
 def _worse_end_off(
-    name: str, frames: int, activity: str, settings: Settings, ends: str = "ankle"
+    name: str, frames: int, activity: str | None, settings: Settings, ends: str = "ankle"
 ) -> tuple[list[float], list[tuple[int, ...]]]:
     """The worse of the two ``ends``' (ankles, wrists) distance from the truth, and the
-    refits run, per frame of the ``activity`` in the first ``frames`` frames of the
-    activity set's sequence ``name``."""
+    refits run, per frame of the ``activity`` (None: per frame) in the first ``frames``
+    frames of the activity set's sequence ``name``."""
     tracker, off, refits = BodyTracker(settings), [], []
     for frame in _frames(name, frames):
         tracker.predict(frame.observation.stamp)
         estimate = tracker.update(frame.observation)
         assert estimate is not None and not estimate.lost
-        if frame.label.activity != activity or frame.label.phase != "activity":
+        if activity is not None and (
+            frame.label.activity != activity or frame.label.phase != "activity"
+        ):
             continue
         mine = feature_points(estimate.model.shape, estimate.model.poses)
         pair = (f"l_{ends}", f"r_{ends}")
@@ -204,6 +206,18 @@ def test_a_kicks_back_swing_hidden_behind_the_thigh_is_found_folded():
     assert max(kicking) <= 0.25 and sum(o > 0.15 for o in kicking) <= 2, kicking
     unfolded, _ = _worse_end_off("kick-m-04", 64, "kick", Settings(shin_folds=()))
     assert sum(o > 0.3 for o in unfolded) >= 4, unfolded
+
+
+def test_a_walkers_feet_below_the_sensors_view_are_not_folded():
+    # Near the sensor, the walker's feet are below its view and her shins show 0-30 points:
+    # hidden, as a back-swing's.  Nothing refutes them hanging, though: no sight line
+    # passes where they would hang.  Folds offered all the same took the left shin up
+    # behind the knee (the ankle 36-59 cm off for ten frames, 84-93, as she stops).
+    hanging, _ = _worse_end_off("walk-f-03", 94, None, Settings())
+    assert max(hanging[84:]) <= 0.2, hanging
+    # folds whatever the sight lines say
+    folded, _ = _worse_end_off("walk-f-03", 94, None, Settings(hang_refuted=0.0))
+    assert min(folded[84:]) >= 0.3, folded
 
 
 def test_a_balancing_persons_lifted_shin_stays_where_the_fit_put_it():
