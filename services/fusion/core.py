@@ -115,9 +115,10 @@ class Settings:
         shin is hidden when it matched fewer points than ``shin_fold_support``; a person
         stands while the hips are above ``standing`` of the legs' length.  A walker near
         the sensor has the feet below its view: nothing refutes hanging there, and folds
-        offered all the same took the shin up behind the knee for ten frames.  Offered to half-seen
-        shins too (under 60 points), folds took the chair's points behind a person about
-        to sit down, and shins of a clapper whose legs were poorly tracked anyway.
+        offered all the same took the shin up behind the knee for ten frames.  Offered to
+        half-seen shins too (under 60 points), folds took the chair's points behind a
+        person about to sit down, and shins of a clapper whose legs were poorly tracked
+        anyway.
     shin_fold_support : float
         See ``shin_folds``.
     standing : float
@@ -421,12 +422,14 @@ class BodyTracker:
         fit put it.  The fit is a candidate only while the still scene is left out of the
         points: a shin folded under the seat covers the chair's points (and the thigh's)
         better than the true one does (tried: the sitting knees stayed folded), and a
-        shin's own support cannot tell either.  A standing person's shin is also tried
-        folded back (``shin_folds``): in a kick's back-swing the thigh hides the shin, so
-        few points judge the candidates, and the sensor's sight lines are added to the
+        shin's own support cannot tell either.  A hidden shin (``shin_fold_support``)
+        leaves few points to judge its candidates, so the sensor's sight lines join the
         comparison: a candidate shin in front of points measured behind it is not there.
-        The folds are offered only while the person stands: a shin folded under the seat
-        is what the rule was made to refuse.
+        In a kick's back-swing the thigh hides the shin folded back behind the knee,
+        which neither hanging nor the fit reaches, so a hidden shin is also tried folded
+        (``shin_folds``), but only where the sensor saw through it hanging (feet below the
+        sensor's view refute nothing) and only while the person stands (a shin folded
+        under the seat is what the rule was made to refuse).
 
         Arms: a lower arm that matched no point has lost them.  A walker's arm that the
         prediction carried past the turn of its swing lay beyond ``max_distance`` of its
