@@ -281,11 +281,11 @@ def _tracking_errors(
          *(f"{k.capitalize()}, cm" for k in _ENDS), "Limb 30° off, %"],
         rows,
     )  # fmt: skip
-    sequences = [(name, error) for pairs in errors.values() for name, error in pairs]
-    worst = sorted(sequences, key=lambda pair: -max(_ends_off(pair[1])))[:WORST]
+    ends = [(name, error, _ends_off(error)) for pairs in errors.values() for name, error in pairs]
+    worst = sorted(ends, key=lambda row: -max(row[2]))[:WORST]
     worst_rows = [
-        [name, str(len(error)), *(f"{v:.1f}" for v in _ends_off(error)), f"{_far_off(error):.0f}"]
-        for name, error in worst
+        [name, str(len(error)), *(f"{v:.1f}" for v in off), f"{_far_off(error):.0f}"]
+        for name, error, off in worst
     ]
     return per_activity, table(
         f"The {WORST} sequences tracked worst: RMS error of the hands' and feet's positions "

@@ -22,6 +22,7 @@ that flow up (seed Fig. 1).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -227,20 +228,27 @@ class SightLines:
         beyond: float = 0.08,
     ) -> None:
         self.viewpoint = np.asarray(viewpoint, dtype=float)
-        rays = np.asarray(points, dtype=float).reshape(-1, 3) - self.viewpoint
-        self.ranges_ = np.linalg.norm(rays, axis=1)
-        self.directions_ = rays / np.maximum(self.ranges_, 1e-9)[:, None]
+        self.points = points
         self.min_cos = float(np.cos(width))
         self.beyond = beyond
+
+    @functools.cached_property
+    def _lines(self) -> tuple[Array, Array]:
+        """Each point's range and unit direction from the viewpoint: made on the first
+        question, as most frames ask none (no shin hidden)."""
+        rays = np.asarray(self.points, dtype=float).reshape(-1, 3) - self.viewpoint
+        ranges = np.linalg.norm(rays, axis=1)
+        return ranges, rays / np.maximum(ranges, 1e-9)[:, None]
 
     def share_seen_through(self, spots: Array) -> float:
         """Share of ``spots`` (m, 3) with a point measured beyond them on their sight line."""
         rays = np.asarray(spots, dtype=float).reshape(-1, 3) - self.viewpoint
         ranges = np.linalg.norm(rays, axis=1)
-        if not len(ranges) or not len(self.ranges_):
+        measured, directions = self._lines
+        if not len(ranges) or not len(measured):
             return 0.0
-        near = self.directions_ @ (rays / np.maximum(ranges, 1e-9)[:, None]).T > self.min_cos
-        behind = self.ranges_[:, None] > ranges[None, :] + self.beyond
+        near = directions @ (rays / np.maximum(ranges, 1e-9)[:, None]).T > self.min_cos
+        behind = measured[:, None] > ranges[None, :] + self.beyond
         return float(np.mean(np.any(near & behind, axis=0)))
 
 
@@ -459,8 +467,14 @@ class BodyTracker:
             hidden = best.support.get(shin, 0.0) < s.shin_fold_support
             # the sensor saw through where the shin would hang, so it is elsewhere; a
             # shin below the sensor's view leaves no sight line there, and hangs
-            away = sight.share_seen_through(_axis(model, hanging.poses, shin)) >= s.hang_refuted
-            for flexion in s.shin_folds if standing and hidden and away else ():
+            away = (
+                standing
+                and hidden
+                and (  # asked only where folds may be offered
+                    sight.share_seen_through(_axis(model, hanging.poses, shin)) >= s.hang_refuted
+                )
+            )
+            for flexion in s.shin_folds if away else ():
                 folded = _posed(model, best)
                 folded.bend(shin, np.radians(flexion))
                 starts.append(folded)
