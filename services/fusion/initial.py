@@ -7,7 +7,8 @@ just below it, and estimate sizes from head height and shoulder width.  Here the
 is a cluster of the cloud above the floor (DBSCAN over a voxel grid), a cluster counts
 as a person when it stands on the floor below ceiling height and ends at the top in
 something the width of a head.  The key pose is upright (the crown above the feet),
-facing the sensor: a person bowing or sitting is found once they stand.  The
+facing the sensor, the body's axis a head's depth behind the crown's points (the sensor
+sees only the near side): a person bowing or sitting is found once they stand.  The
 plausibility checker's ratio rule picks the age class from the measured head height and
 shoulder width.
 """
@@ -140,5 +141,9 @@ def initial_model(
     age = checker.age_class(found.stature, found.head, found.shoulder_width) or by_stature
     low, high = AGE_CLASSES[age].stature
     shape = body_shape(float(np.clip(found.stature, low, high)), age)
-    root = transform(rotation_z(found.yaw), np.array([*found.crown[:2], shape.leg_length]))
+    turn = rotation_z(found.yaw)
+    # the cloud holds the head's near side only: its axis is a head's depth farther away
+    # (started on the crown's points, the torso's far side may settle on the front)
+    away = -turn[:2, 1] * shape.parts["head"].minor_bottom
+    root = transform(turn, np.array([*(found.crown[:2] + away), shape.leg_length]))
     return human_model(shape, Posture(root, {})), age

@@ -200,6 +200,9 @@ def test_a_standing_person_is_found_with_stature_and_age_class(age_class, statur
     assert crown[2] == pytest.approx(found.stature, abs=1e-9)
     facing = model.poses["torso"][:3, 1]  # the torso's forward axis
     assert facing @ np.array([0.0, -1.0, 0.0]) > 0.99  # towards the camera
+    # the crown's points are the head's near side: the body's axis is behind them
+    ahead = (model.poses["torso"][:3, 3] - found.crown) @ facing
+    assert ahead == pytest.approx(-model.parts["head"].minor_bottom)
 
 
 def test_an_empty_room_has_no_person():
