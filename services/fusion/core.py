@@ -465,16 +465,11 @@ class BodyTracker:
             starts = [hanging]
             standing = hips > s.standing * length
             hidden = best.support.get(shin, 0.0) < s.shin_fold_support
-            # the sensor saw through where the shin would hang, so it is elsewhere; a
-            # shin below the sensor's view leaves no sight line there, and hangs
-            away = (
-                standing
-                and hidden
-                and (  # asked only where folds may be offered
-                    sight.share_seen_through(_axis(model, hanging.poses, shin)) >= s.hang_refuted
-                )
-            )
-            for flexion in s.shin_folds if away else ():
+            folds = s.shin_folds if standing and hidden else ()
+            seen = sight.share_seen_through  # asked of a hidden shin only: most frames ask none
+            if folds and seen(_axis(model, hanging.poses, shin)) < s.hang_refuted:
+                folds = ()  # nothing refutes it hanging (a shin below the sensor's view)
+            for flexion in folds:
                 folded = _posed(model, best)
                 folded.bend(shin, np.radians(flexion))
                 starts.append(folded)
@@ -485,14 +480,13 @@ class BodyTracker:
                 candidates += [_with_parts_of(best, refit, limb), _as_fit(best, start)]
             if self._scene is not None:  # the chair's points are out
                 candidates.append(best)
-            through = s.seen_through if hidden else 0.0  # a half-seen shin's points judge
-            best = min(
-                candidates,
-                key=lambda c: (
-                    self._off_body(model, c, legs)
-                    + through * sight.share_seen_through(_axis(model, c.poses, shin))
-                ),
-            )
+            cost = [self._off_body(model, c, legs) for c in candidates]
+            if hidden:  # few points judge its candidates: the sight lines join them
+                cost = [
+                    off + s.seen_through * seen(_axis(model, c.poses, shin))
+                    for off, c in zip(cost, candidates, strict=True)
+                ]
+            best = candidates[int(np.argmin(cost))]
         for forearm in ("lower_arm_left", "lower_arm_right"):
             if forearm not in model.parts or best.support.get(forearm, 0.0) >= s.arm_refit_support:
                 continue
